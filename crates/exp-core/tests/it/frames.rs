@@ -1,0 +1,79 @@
+use exp_core::strategies::{angle, se2};
+use exp_core::{Global, Object, Robot, Se2, Stationary, wrap_angle};
+use proptest::prelude::*;
+
+fn close<A, B>(a: &Se2<A, B>, b: &Se2<A, B>, tol: f64) -> bool {
+    a.distance(b) < tol && a.angle_to(b) < tol
+}
+
+proptest! {
+    #[test]
+    fn composition_is_associative(
+        a in se2::<Global, Object>(), b in se2::<Object, Robot>(), c in se2::<Robot, Stationary>()
+    ) {
+        let left = (a * b) * c;
+        let right = a * (b * c);
+        prop_assert!(close(&left, &right, 1e-9), "{left:?} != {right:?}");
+    }
+
+    #[test]
+    fn inverse_cancels(a in se2::<Global, Object>()) {
+        prop_assert!(close(&(a * a.inverse()), &Se2::<Global, Global>::identity(), 1e-9));
+        prop_assert!(close(&(a.inverse() * a), &Se2::<Object, Object>::identity(), 1e-9));
+        prop_assert!(close(&a.inverse().inverse(), &a, 1e-9));
+    }
+
+    #[test]
+    fn identity_is_neutral(a in se2::<Global, Object>()) {
+        prop_assert!(close(&(Se2::<Global, Global>::identity() * a), &a, 1e-12));
+        prop_assert!(close(&(a * Se2::<Object, Object>::identity()), &a, 1e-12));
+    }
+
+    #[test]
+    fn angles_stay_in_half_open_interval(a in se2::<Global, Object>(), b in se2::<Object, Robot>(), t in -50.0..50.0f64) {
+        let c = a * b;
+        for th in [c.theta(), a.inverse().theta(), wrap_angle(t)] {
+            prop_assert!(th > -std::f64::consts::PI && th <= std::f64::consts::PI, "{th}");
+        }
+        // Wrapping changes an angle by a whole number of turns only.
+        let turns = (t - wrap_angle(t)) / std::f64::consts::TAU;
+        prop_assert!((turns - turns.round()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn rotation_composes_across_the_wrap(t1 in angle(), t2 in angle()) {
+        let a = Se2::<Global, Object>::new(0.0, 0.0, t1).unwrap();
+        let b = Se2::<Object, Robot>::new(0.0, 0.0, t2).unwrap();
+        let expected = wrap_angle(t1 + t2);
+        let got = (a * b).theta();
+        prop_assert!(wrap_angle(got - expected).abs() < 1e-9, "{got} vs {expected}");
+    }
+
+    #[test]
+    fn transform_point_matches_composition(a in se2::<Global, Object>(), b in se2::<Object, Robot>()) {
+        let p = nalgebra::Point2::new(0.3, -0.7);
+        let via = a.transform_point(&b.transform_point(&p));
+        let direct = (a * b).transform_point(&p);
+        prop_assert!((via - direct).norm() < 1e-9);
+    }
+
+    #[test]
+    fn relative_pose_recovers_the_link(a in se2::<Global, Object>(), b in se2::<Object, Robot>()) {
+        let global_from_robot = a * b;
+        let object_from_robot = a.relative(&global_from_robot);
+        prop_assert!(close(&object_from_robot, &b, 1e-9));
+    }
+
+    #[test]
+    fn interpolation_hits_endpoints_and_is_frame_invariant(
+        a in se2::<Object, Robot>(), b in se2::<Object, Robot>(), g in se2::<Global, Object>(), t in 0.0..1.0f64
+    ) {
+        prop_assume!(a.angle_to(&b) < 3.0);
+        prop_assert!(close(&a.interpolate(&b, 0.0), &a, 1e-9));
+        prop_assert!(close(&a.interpolate(&b, 1.0), &b, 1e-8));
+        // Interpolating in the global frame equals interpolating locally then mapping.
+        let ga = g * a;
+        let gb = g * b;
+        prop_assert!(close(&ga.interpolate(&gb, t), &(g * a.interpolate(&b, t)), 1e-8));
+    }
+}
