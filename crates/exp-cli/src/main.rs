@@ -1,36 +1,58 @@
 //! `exp`: the command line of the experience-based push-manipulation workspace.
 //!
 //! Argument parsing, files and printing only; the work happens in the library crates.
+//! Each subcommand lives in its own module (`cmd_*.rs`) with its clap `Args` and a `run`.
 
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+
+mod args;
+mod cmd_map;
 
 /// Experience-based mobile push-manipulation: learn how caster-wheeled objects move when
 /// pushed, plan pushes with those experiences, and carry them out.
 #[derive(Debug, Parser)]
 #[command(name = "exp", version, about, long_about = None)]
 struct Cli {
+    /// More log output on stderr (-v info, -vv debug, -vvv trace). `RUST_LOG` overrides.
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    verbose: u8,
+
     #[command(subcommand)]
-    command: Option<Command>,
+    command: Command,
 }
 
 #[derive(Debug, Subcommand)]
-enum Command {}
+enum Command {
+    /// Validate and summarise map files.
+    Map(cmd_map::MapArgs),
+}
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        None => {
-            use clap::CommandFactory;
-            Cli::command().print_help()?;
-            Ok(())
-        }
-        Some(c) => match c {},
+        Command::Map(a) => cmd_map::run(a),
     }
+}
+
+fn init_tracing(verbose: u8) {
+    let level = match verbose {
+        0 => "warn",
+        1 => "info",
+        2 => "debug",
+        _ => "trace",
+    };
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(level));
+    tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .init();
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    init_tracing(cli.verbose);
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
