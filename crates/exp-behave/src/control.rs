@@ -1,0 +1,194 @@
+//! Low-level motion over a [`World`]: driving the robot to a pose, following a path, and
+//! waiting for the object to come to rest.
+
+use exp_core::{Action, Global, Object, Observation, Robot, Se2, World};
+use serde::{Deserialize, Serialize};
+
+/// Gains and limits of the holonomic pose controller.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct DriveConfig {
+    /// Control period, seconds.
+    pub dt_secs: f64,
+    /// Proportional gain on position and heading errors, 1/s.
+    pub gain: f64,
+    /// Translational speed limit, m/s.
+    pub max_speed: f64,
+    /// Yaw-rate limit, rad/s.
+    pub max_yaw_rate: f64,
+    /// Position tolerance at the final waypoint, metres.
+    pub pos_tol_m: f64,
+    /// Heading tolerance at the final waypoint, radians.
+    pub yaw_tol_rad: f64,
+    /// Tolerance at intermediate waypoints, metres (they are passed, not stopped at).
+    pub waypoint_tol_m: f64,
+    /// Give up on one waypoint after this long, seconds.
+    pub timeout_secs: f64,
+}
+
+impl Default for DriveConfig {
+    fn default() -> Self {
+        Self {
+            dt_secs: 0.05,
+            gain: 2.5,
+            max_speed: 0.5,
+            max_yaw_rate: 1.2,
+            pos_tol_m: 0.01,
+            yaw_tol_rad: 0.02,
+            waypoint_tol_m: 0.1,
+            timeout_secs: 30.0,
+        }
+    }
+}
+
+/// When the object counts as at rest: over the last `window_secs` it moved less than
+/// `move_tol_m` and turned less than `turn_tol_rad`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RestConfig {
+    /// Observation window, seconds.
+    pub window_secs: f64,
+    /// Largest displacement over the window, metres (above the observation noise).
+    pub move_tol_m: f64,
+    /// Largest rotation over the window, radians.
+    pub turn_tol_rad: f64,
+    /// Give up waiting after this long, seconds.
+    pub timeout_secs: f64,
+}
+
+impl Default for RestConfig {
+    fn default() -> Self {
+        Self {
+            window_secs: 0.3,
+            move_tol_m: 0.003,
+            turn_tol_rad: 0.005,
+            timeout_secs: 6.0,
+        }
+    }
+}
+
+/// Called with every observation and the command sent after it (for logs and recordings).
+pub trait Observer {
+    /// One control tick.
+    fn tick(&mut self, obs: &Observation, action: &Action);
+}
+
+impl<F: FnMut(&Observation, &Action)> Observer for F {
+    fn tick(&mut self, obs: &Observation, action: &Action) {
+        self(obs, action);
+    }
+}
+
+/// An observer that ignores everything.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct NoObserver;
+
+impl Observer for NoObserver {
+    fn tick(&mut self, _: &Observation, _: &Action) {}
+}
+
+/// Sends `action`, reports it, and lets `dt_secs` pass.
+pub fn step<W: World, O: Observer + ?Sized>(
+    world: &mut W,
+    action: Action,
+    dt_secs: f64,
+    observer: &mut O,
+) -> Result<Observation, W::Error> {
+    let obs = world.observe();
+    observer.tick(&obs, &action);
+    world.command(action);
+    world.advance(dt_secs)?;
+    Ok(obs)
+}
+
+/// The command that moves the robot from `robot` toward `target`: proportional in the
+/// robot's own frame, saturated to the limits.
+#[must_use]
+pub fn pose_command(
+    robot: &Se2<Global, Robot>,
+    target: &Se2<Global, Robot>,
+    cfg: &DriveConfig,
+) -> Action {
+    let err = robot.inverse() * *target;
+    let (mut vx, mut vy) = (cfg.gain * err.x(), cfg.gain * err.y());
+    let speed = vx.hypot(vy);
+    if speed > cfg.max_speed {
+        vx *= cfg.max_speed / speed;
+        vy *= cfg.max_speed / speed;
+    }
+    let vtheta = (cfg.gain * err.theta()).clamp(-cfg.max_yaw_rate, cfg.max_yaw_rate);
+    Action { vx, vy, vtheta }
+}
+
+/// Drives the robot through `path` (global poses) and stops at its last pose within the
+/// final tolerances. Returns whether it got there before the timeouts.
+pub fn follow_path<W: World, O: Observer + ?Sized>(
+    world: &mut W,
+    path: &[Se2<Global, Robot>],
+    cfg: &DriveConfig,
+    observer: &mut O,
+) -> Result<bool, W::Error> {
+    for (i, target) in path.iter().enumerate() {
+        let last = i + 1 == path.len();
+        let start = world.now_secs();
+        loop {
+            let robot = world.observe().robot;
+            let d = robot.distance(target);
+            let done = if last {
+                d <= cfg.pos_tol_m && robot.angle_to(target) <= cfg.yaw_tol_rad
+            } else {
+                d <= cfg.waypoint_tol_m
+            };
+            if done {
+                break;
+            }
+            if world.now_secs() - start > cfg.timeout_secs {
+                step(world, Action::stop(), cfg.dt_secs, observer)?;
+                return Ok(false);
+            }
+            let mut cmd = pose_command(&robot, target, cfg);
+            if !last {
+                // Keep cruising speed through intermediate waypoints.
+                let v = cmd.vx.hypot(cmd.vy);
+                if v > 1e-9 && v < cfg.max_speed {
+                    cmd.vx *= cfg.max_speed / v;
+                    cmd.vy *= cfg.max_speed / v;
+                }
+            }
+            step(world, cmd, cfg.dt_secs, observer)?;
+        }
+    }
+    step(world, Action::stop(), cfg.dt_secs, observer)?;
+    Ok(true)
+}
+
+/// Holds the robot still until the object is at rest (see [`RestConfig`]) or the timeout.
+/// Returns the last observation and whether the object came to rest.
+pub fn settle<W: World, O: Observer + ?Sized>(
+    world: &mut W,
+    dt_secs: f64,
+    cfg: &RestConfig,
+    observer: &mut O,
+) -> Result<(Observation, bool), W::Error> {
+    let window = (cfg.window_secs / dt_secs).ceil().max(1.0) as usize;
+    let mut history: std::collections::VecDeque<Se2<Global, Object>> =
+        std::collections::VecDeque::with_capacity(window + 1);
+    let start = world.now_secs();
+    loop {
+        let obs = step(world, Action::stop(), dt_secs, observer)?;
+        history.push_back(obs.object);
+        if history.len() > window + 1 {
+            history.pop_front();
+        }
+        if history.len() == window + 1 {
+            let first = history[0];
+            let still = history.iter().all(|p| {
+                p.distance(&first) <= cfg.move_tol_m && p.angle_to(&first) <= cfg.turn_tol_rad
+            });
+            if still {
+                return Ok((world.observe(), true));
+            }
+        }
+        if world.now_secs() - start > cfg.timeout_secs {
+            return Ok((world.observe(), false));
+        }
+    }
+}

@@ -1,0 +1,406 @@
+//! Executing an Exp-RRT plan with monitoring and re-planning (paper, section 3), and
+//! learning while working (the paper's future work).
+//!
+//! For each step: travel to the push start (a transit planned around the object where it
+//! actually is), replay the experience's commands open loop, let the object settle, observe.
+//! If the observed pose is outside the step's expected distribution (squared Mahalanobis
+//! distance beyond a chi-square bound with 3 degrees of freedom), or the next transit is
+//! blocked, re-plan from the observed pose. Stop at success (the paper's criterion: within
+//! 0.2 m and pi/9 rad of the goal), or after a bounded number of re-plans or pushes.
+
+use std::time::Instant;
+
+use exp_core::na::{Matrix3, Vector3};
+use exp_core::rng::DetRng;
+use exp_core::{Global, Library, Object, PoseGaussian, Robot, Se2, Stationary, World, wrap_angle};
+use exp_rrt::{ExpRrtPlanner, Plan, PlanError};
+use serde::{Deserialize, Serialize};
+
+use crate::control::{DriveConfig, Observer, RestConfig, follow_path, settle, step};
+use crate::error::{Error, Result};
+
+/// Chi-square quantile with 3 degrees of freedom at 99%: a pose from the expected
+/// distribution lands outside this bound once in a hundred pushes.
+pub const CHI2_3DOF_99: f64 = 11.345;
+
+/// Settings of execution with monitoring.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ExecuteConfig {
+    /// Squared-Mahalanobis bound beyond which a push counts as strayed. Default
+    /// [`CHI2_3DOF_99`].
+    pub chi2_bound: f64,
+    /// Standard deviations `(x m, y m, theta rad)` added to every expected distribution
+    /// before the test: observation noise and what ten replays cannot see. Default
+    /// (0.03 m, 0.03 m, 3 deg).
+    pub floor_std: [f64; 3],
+    /// Re-plans allowed before giving up. Default 10.
+    pub max_replans: usize,
+    /// Pushes allowed before giving up. Default 120.
+    pub max_pushes: usize,
+    /// Goal distance tolerance, metres (paper: 0.2).
+    pub goal_tolerance_m: f64,
+    /// Goal orientation tolerance, radians (paper: pi/9).
+    pub goal_tolerance_rad: f64,
+    /// The robot's pose controller.
+    pub drive: DriveConfig,
+    /// Rest detection after each push.
+    pub rest: RestConfig,
+    /// Fold each executed push's observed outcome into the library's statistics.
+    pub learn: bool,
+}
+
+impl Default for ExecuteConfig {
+    fn default() -> Self {
+        Self {
+            chi2_bound: CHI2_3DOF_99,
+            floor_std: [0.03, 0.03, 3f64.to_radians()],
+            max_replans: 10,
+            max_pushes: 120,
+            goal_tolerance_m: 0.2,
+            goal_tolerance_rad: std::f64::consts::PI / 9.0,
+            drive: DriveConfig::default(),
+            rest: RestConfig::default(),
+            learn: false,
+        }
+    }
+}
+
+/// Why an execution stopped short of the goal.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Failure {
+    /// The planner found no plan (from the start or after a re-plan).
+    NoPlan {
+        /// The planner's message.
+        reason: String,
+    },
+    /// More re-plans were needed than allowed.
+    ReplanLimit {
+        /// The limit.
+        limit: usize,
+    },
+    /// More pushes were needed than allowed.
+    PushLimit {
+        /// The limit.
+        limit: usize,
+    },
+}
+
+impl std::fmt::Display for Failure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Failure::NoPlan { reason } => write!(f, "no plan: {reason}"),
+            Failure::ReplanLimit { limit } => write!(f, "re-plan limit ({limit}) reached"),
+            Failure::PushLimit { limit } => write!(f, "push limit ({limit}) reached"),
+        }
+    }
+}
+
+/// Why a re-plan happened.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ReplanReason {
+    /// The object ended outside the step's expected distribution.
+    Strayed,
+    /// No transit to the next push's start pose exists (or the robot could not follow it).
+    TransitBlocked,
+    /// The plan ran out of steps without reaching the goal region.
+    PlanExhausted,
+}
+
+/// Something that happened during execution, in order.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "event", rename_all = "snake_case")]
+pub enum Event {
+    /// A plan was made from `object` ([x, y, yaw]).
+    Planned {
+        /// Object pose the plan starts from.
+        object: [f64; 3],
+        /// Pushes in the plan.
+        steps: usize,
+        /// Planning time, milliseconds.
+        plan_time_ms: f64,
+    },
+    /// A push was carried out.
+    Pushed {
+        /// The experience replayed.
+        experience: u32,
+        /// Where the object started.
+        object_start: [f64; 3],
+        /// The mean the plan expected.
+        expected: [f64; 3],
+        /// Where the object came to rest.
+        observed: [f64; 3],
+        /// Squared Mahalanobis distance of the observation (floored covariance).
+        mahalanobis_sq: f64,
+    },
+    /// A re-plan was triggered at `object`.
+    Replan {
+        /// Why.
+        reason: ReplanReason,
+        /// Object pose at that moment.
+        object: [f64; 3],
+    },
+}
+
+/// The outcome of an execution.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ExecutionReport {
+    /// Whether the object ended within the goal tolerances.
+    pub success: bool,
+    /// Re-plans made (the first plan is not counted).
+    pub replans: usize,
+    /// Pushes carried out.
+    pub pushes: usize,
+    /// The object's final observed pose.
+    pub final_object: [f64; 3],
+    /// Distance of the final pose to the goal, metres.
+    pub final_dist_m: f64,
+    /// Orientation error of the final pose, radians.
+    pub final_yaw_rad: f64,
+    /// Total planning time over all plans, milliseconds.
+    pub plan_time_ms_total: f64,
+    /// Why it failed, if it did.
+    pub failure: Option<Failure>,
+    /// What happened, in order.
+    pub events: Vec<Event>,
+    /// Every plan made (the first, then one per re-plan), for drawing.
+    #[serde(skip)]
+    pub plans: Vec<Plan>,
+}
+
+impl ExecutionReport {
+    fn empty() -> Self {
+        Self {
+            success: false,
+            replans: 0,
+            pushes: 0,
+            final_object: [0.0; 3],
+            final_dist_m: f64::INFINITY,
+            final_yaw_rad: f64::INFINITY,
+            plan_time_ms_total: 0.0,
+            failure: None,
+            events: Vec::new(),
+            plans: Vec::new(),
+        }
+    }
+
+    fn finish(&mut self, fin: Se2<Global, Object>, goal: &Se2<Global, Object>, at_goal: bool) {
+        self.final_object = fin.to_array();
+        self.final_dist_m = fin.distance(goal);
+        self.final_yaw_rad = wrap_angle(fin.theta() - goal.theta()).abs();
+        self.success = self.success || at_goal;
+        if self.success {
+            self.failure = None;
+        }
+    }
+}
+
+fn floor_matrix(std: &[f64; 3]) -> Matrix3<f64> {
+    Matrix3::from_diagonal(&Vector3::new(
+        std[0] * std[0],
+        std[1] * std[1],
+        std[2] * std[2],
+    ))
+}
+
+/// Carries out pushes from the world's current state until the object reaches `goal`.
+///
+/// `library` must be the library the planner was built from; with `cfg.learn` every
+/// executed push's outcome (relative to where the object actually started) is folded into
+/// its experience's statistics. Every control tick is reported to `observer`.
+pub fn execute<W: World, O: Observer + ?Sized>(
+    world: &mut W,
+    planner: &ExpRrtPlanner,
+    library: &mut Library,
+    goal: Se2<Global, Object>,
+    cfg: &ExecuteConfig,
+    rng: &mut DetRng,
+    observer: &mut O,
+) -> Result<ExecutionReport> {
+    let floor = floor_matrix(&cfg.floor_std);
+    let mut report = ExecutionReport::empty();
+    let at_goal = |p: &Se2<Global, Object>| {
+        p.distance(&goal) <= cfg.goal_tolerance_m && p.angle_to(&goal) <= cfg.goal_tolerance_rad
+    };
+
+    'replan: loop {
+        let obs = world.observe();
+        if at_goal(&obs.object) {
+            report.success = true;
+            break;
+        }
+        let Some(plan) = timed_plan(planner, &obs, &goal, rng, &mut report) else {
+            break;
+        };
+
+        for planned_step in &plan.steps {
+            if report.pushes >= cfg.max_pushes {
+                report.failure = Some(Failure::PushLimit {
+                    limit: cfg.max_pushes,
+                });
+                break 'replan;
+            }
+            let Some(experience) = library.get(planned_step.experience) else {
+                return Err(Error::Config {
+                    reason: format!(
+                        "the plan uses experience {} which the library lacks",
+                        planned_step.experience
+                    ),
+                });
+            };
+            let sequence = experience.sequence.clone();
+            let Some((start, after)) = push_once(world, planner, &sequence, cfg, rng, observer)?
+            else {
+                if !note_replan(
+                    &mut report,
+                    ReplanReason::TransitBlocked,
+                    world.observe().object,
+                    cfg,
+                ) {
+                    break 'replan;
+                }
+                continue 'replan;
+            };
+            report.pushes += 1;
+
+            if cfg.learn {
+                let start_s: Se2<Global, Stationary> = start.retag();
+                let outcome = start_s.inverse() * after.object;
+                if let Some(e) = library.get_mut(planned_step.experience) {
+                    e.outcome.push(&outcome);
+                }
+            }
+
+            let expected: PoseGaussian<Global, Object> =
+                planned_step.expected.with_floor(&floor)?;
+            let d2 = expected.mahalanobis_squared(&after.object);
+            report.events.push(Event::Pushed {
+                experience: planned_step.experience,
+                object_start: start.to_array(),
+                expected: expected.mean().to_array(),
+                observed: after.object.to_array(),
+                mahalanobis_sq: d2,
+            });
+            if at_goal(&after.object) {
+                report.success = true;
+                break 'replan;
+            }
+            if d2 > cfg.chi2_bound {
+                if !note_replan(&mut report, ReplanReason::Strayed, after.object, cfg) {
+                    break 'replan;
+                }
+                continue 'replan;
+            }
+        }
+        // The plan is used up but the goal region was not reached.
+        if !note_replan(
+            &mut report,
+            ReplanReason::PlanExhausted,
+            world.observe().object,
+            cfg,
+        ) {
+            break;
+        }
+    }
+
+    report.finish(
+        world.observe().object,
+        &goal,
+        at_goal(&world.observe().object),
+    );
+    Ok(report)
+}
+
+/// Travels to the push start around the object where it is, replays the sequence's
+/// commands open loop and waits for rest. Returns the object's pose before and after, or
+/// `None` when no transit exists or the robot could not follow it.
+fn push_once<W: World, O: Observer + ?Sized>(
+    world: &mut W,
+    planner: &ExpRrtPlanner,
+    sequence: &exp_core::Sequence,
+    cfg: &ExecuteConfig,
+    rng: &mut DetRng,
+    observer: &mut O,
+) -> Result<Option<(Se2<Global, Object>, exp_core::Observation)>> {
+    let now = world.observe();
+    let push_start: Se2<Global, Robot> = now.object * sequence.start_robot_in_object();
+    let Some(path) = planner.plan_transit(&now.robot, &push_start, &now.object, rng) else {
+        return Ok(None);
+    };
+    if !follow_path(world, &path, &cfg.drive, observer).map_err(Error::world)? {
+        return Ok(None);
+    }
+    let start = world.observe().object;
+    for a in sequence.actions() {
+        step(world, a, sequence.dt_secs(), observer).map_err(Error::world)?;
+    }
+    let (after, _settled) =
+        settle(world, sequence.dt_secs(), &cfg.rest, observer).map_err(Error::world)?;
+    Ok(Some((start, after)))
+}
+
+/// Plans from the current observation, logging the time and the event; on failure sets
+/// the report's failure and returns `None`.
+fn timed_plan(
+    planner: &ExpRrtPlanner,
+    obs: &exp_core::Observation,
+    goal: &Se2<Global, Object>,
+    rng: &mut DetRng,
+    report: &mut ExecutionReport,
+) -> Option<Plan> {
+    let started = Instant::now();
+    let planned = planner.plan(obs.object, Some(obs.robot), *goal, rng);
+    let ms = started.elapsed().as_secs_f64() * 1e3;
+    report.plan_time_ms_total += ms;
+    match planned {
+        Ok(plan) => {
+            report.events.push(Event::Planned {
+                object: obs.object.to_array(),
+                steps: plan.steps.len(),
+                plan_time_ms: ms,
+            });
+            report.plans.push(plan.clone());
+            Some(plan)
+        }
+        Err(e) => {
+            report.failure = Some(Failure::NoPlan {
+                reason: plan_error_text(&e),
+            });
+            None
+        }
+    }
+}
+
+/// Records a re-plan; returns false (with the failure set) when the limit is exceeded.
+fn note_replan(
+    report: &mut ExecutionReport,
+    reason: ReplanReason,
+    object: Se2<Global, Object>,
+    cfg: &ExecuteConfig,
+) -> bool {
+    report.events.push(Event::Replan {
+        reason,
+        object: object.to_array(),
+    });
+    report.replans += 1;
+    if report.replans > cfg.max_replans {
+        report.failure = Some(Failure::ReplanLimit {
+            limit: cfg.max_replans,
+        });
+        false
+    } else {
+        true
+    }
+}
+
+fn plan_error_text(e: &PlanError) -> String {
+    let mut s = e.to_string();
+    let mut src = std::error::Error::source(e);
+    while let Some(inner) = src {
+        s.push_str(": ");
+        s.push_str(&inner.to_string());
+        src = inner.source();
+    }
+    s
+}

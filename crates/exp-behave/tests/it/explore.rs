@@ -1,0 +1,146 @@
+use exp_behave::explore::{
+    CommandProfile, ExploreConfig, PushSpec, explore, push_specs, start_pose,
+};
+use exp_core::{Footprint, Se2};
+
+use crate::toy::{OBJECT_R, ROBOT_R, Toy};
+
+fn small_cfg() -> ExploreConfig {
+    ExploreConfig {
+        directions: 4,
+        durations_secs: vec![1.0, 2.0],
+        turns: vec![],
+        replays: 5,
+        ..ExploreConfig::default()
+    }
+}
+
+fn footprints() -> (Footprint, Footprint) {
+    (
+        Footprint::circle(OBJECT_R).unwrap(),
+        Footprint::circle(ROBOT_R).unwrap(),
+    )
+}
+
+#[test]
+fn start_pose_is_a_gap_away_on_the_far_side() {
+    let (obj, rob) = footprints();
+    for k in 0..8 {
+        let dir = f64::from(k) * 0.8 - 3.0;
+        let spec = PushSpec {
+            direction_rad: dir,
+            offset_m: 0.0,
+            duration_secs: 1.0,
+            profile: CommandProfile::Straight,
+        };
+        let p = start_pose(&spec, &obj, &rob, 0.03).unwrap();
+        let d = p.x().hypot(p.y());
+        assert!(
+            (d - (OBJECT_R + ROBOT_R + 0.03)).abs() < 1e-9,
+            "distance {d}"
+        );
+        // Behind the object relative to the push direction, and facing along it.
+        assert!(
+            (p.y().atan2(p.x()) - exp_core::wrap_angle(dir + std::f64::consts::PI)).abs() < 1e-9
+                || (exp_core::wrap_angle(p.y().atan2(p.x()) - dir - std::f64::consts::PI)).abs()
+                    < 1e-9
+        );
+        assert!(exp_core::wrap_angle(p.theta() - dir).abs() < 1e-12);
+    }
+    let miss = PushSpec {
+        direction_rad: 0.0,
+        offset_m: 1.0,
+        duration_secs: 1.0,
+        profile: CommandProfile::Straight,
+    };
+    assert!(start_pose(&miss, &obj, &rob, 0.03).is_err());
+}
+
+#[test]
+fn exploration_learns_where_pushes_go() {
+    let (obj, rob) = footprints();
+    let cfg = small_cfg();
+    let ex = explore(
+        |s| Toy::new(s.object, s.robot, s.seed, 0.0),
+        &obj,
+        &rob,
+        &cfg,
+        3,
+        "toy",
+        &|_| {},
+    )
+    .unwrap();
+    assert_eq!(ex.pushes_tried, push_specs(&cfg).len());
+    assert_eq!(ex.experiences.len(), 8);
+    for e in &ex.experiences {
+        assert_eq!(e.outcome.count(), cfg.replays as u64);
+        // A deterministic world: every replay ends where the recording ended.
+        let rec = e.sequence.final_object_in_stationary();
+        let m = e.outcome.mean();
+        assert!(
+            (m.x - rec.x()).abs() < 1e-9 && (m.y - rec.y()).abs() < 1e-9,
+            "{m} vs {rec:?}"
+        );
+        assert!(e.outcome.covariance().abs().max() < 1e-12);
+        // The object moved along the push direction by roughly speed * duration - gap.
+        let dir = e.sequence.start_robot_in_object().theta();
+        let along = rec.x() * dir.cos() + rec.y() * dir.sin();
+        let dur = e
+            .sequence
+            .samples()
+            .iter()
+            .filter(|s| s.action.vx > 0.0)
+            .count() as f64
+            * cfg.dt_secs;
+        assert!(
+            (along - (cfg.speed * dur - cfg.start_gap_m)).abs() < 0.02,
+            "moved {along} in {dur} s"
+        );
+    }
+}
+
+#[test]
+fn replays_capture_spread_and_are_deterministic_across_thread_counts() {
+    let (obj, rob) = footprints();
+    let cfg = small_cfg();
+    let run = |threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                explore(
+                    |s| Toy::new(s.object, s.robot, s.seed, 0.2),
+                    &obj,
+                    &rob,
+                    &cfg,
+                    11,
+                    "toy",
+                    &|_| {},
+                )
+                .unwrap()
+            })
+    };
+    let one = run(1);
+    let two = run(2);
+    assert_eq!(one, two, "results depend on the thread count");
+    // Random slip gives a non-zero lateral spread.
+    assert!(
+        one.experiences
+            .iter()
+            .all(|e| e.outcome.covariance().abs().max() > 1e-8)
+    );
+    // Another seed, another result.
+    let other = explore(
+        |s| Toy::new(s.object, s.robot, s.seed, 0.2),
+        &obj,
+        &rob,
+        &cfg,
+        12,
+        "toy",
+        &|_| {},
+    )
+    .unwrap();
+    assert_ne!(one.experiences[0].outcome, other.experiences[0].outcome);
+    let _ = Se2::<exp_core::Global, exp_core::Object>::identity();
+}

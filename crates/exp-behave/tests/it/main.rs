@@ -1,0 +1,5 @@
+//! exp-behave integration tests, over a small deterministic toy world.
+#![allow(clippy::unwrap_used, missing_docs)]
+
+mod explore;
+mod toy;
