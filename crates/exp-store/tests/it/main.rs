@@ -1,0 +1,1 @@
+//! exp-store integration tests.
