@@ -49,6 +49,7 @@ mod atomic;
 mod error;
 pub mod format;
 pub mod foxglove;
+mod import;
 pub mod log;
 pub mod ros2;
 mod smooth;
@@ -59,6 +60,10 @@ use exp_core::Library;
 
 pub use error::{Error, MessageError, Result, TopicInfo};
 pub use format::FileInfo;
+pub use import::{
+    ImportOptions, ImportReport, Imported, PushReport, SkippedPush, TopicReport, import_log,
+    import_log_into,
+};
 
 /// Reads a library file: one read of the file, then the summary, the metadata record and
 /// the chunks through their indexes, with every CRC checked.

@@ -1,1 +1,4 @@
-//! exp-store integration tests.
+//! exp-store's integration tests.
+
+mod common;
+mod import;
