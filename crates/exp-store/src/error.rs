@@ -74,6 +74,18 @@ pub enum Error {
         /// Which index (`chunk index 2`, `metadata index "exp-library"`).
         index: String,
     },
+    /// A chunk claims to decompress to more bytes than a sane file holds.
+    #[error("{path}: corrupt file: chunk {chunk} claims {size} uncompressed bytes (limit {limit})")]
+    ChunkTooLarge {
+        /// The file.
+        path: PathBuf,
+        /// The chunk's position in the index.
+        chunk: usize,
+        /// The size it claims.
+        size: u64,
+        /// The limit.
+        limit: u64,
+    },
     /// A valid MCAP file that has no summary section (libraries always have one).
     #[error("{path}: MCAP file has no summary section, so it was not written by exp-store")]
     NoSummary {

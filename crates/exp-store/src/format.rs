@@ -40,6 +40,7 @@ use mcap::records::{self, MetadataIndex};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result, TopicInfo};
+use crate::mcapio;
 
 /// The MCAP header profile of a library file.
 pub const PROFILE: &str = "exp-library";
@@ -94,6 +95,9 @@ const OBJECT_FRAME: &str = "stationary_from_object";
 /// Records larger than this are corrupt (a 64 MiB push would be hours of samples).
 const RECORD_LIMIT: usize = 64 << 20;
 const CHUNK_SIZE: u64 = 1 << 20;
+/// Chunks of a library never decompress to more than this (records are at most
+/// [`RECORD_LIMIT`]); a larger claim is damage.
+const MAX_CHUNK_BYTES: u64 = 4 * RECORD_LIMIT as u64;
 const FOOTER_RECORD_LEN: usize = 1 + 8 + 8 + 8 + 4;
 const DATA_END_RECORD_LEN: usize = 1 + 8 + 4;
 
@@ -647,44 +651,38 @@ pub fn decode_library_with(
     let mut experiences = Vec::with_capacity(capacity);
     let mut compressions = Vec::new();
     for (ci, index) in chunk_indexes.iter().enumerate() {
-        let bad_chunk_index = || Error::BadIndex {
-            path: p(),
-            index: format!("chunk index {ci}"),
-        };
-        let (start, end) = checked_range(index.chunk_start_offset, index.chunk_length, summary_start)
-            .ok_or_else(bad_chunk_index)?;
-        if end - start < 9 || bytes[start] != 0x06 {
-            return Err(bad_chunk_index());
-        }
-        compressions.push(if index.compression.is_empty() {
+        let chunk_err = |e: mcapio::ChunkError| e.into_error(path, ci, MAX_CHUNK_BYTES);
+        let (chunk, data) =
+            mcapio::indexed_chunk(bytes, index, summary_start).map_err(chunk_err)?;
+        compressions.push(if chunk.compression.is_empty() {
             "none".to_owned()
         } else {
-            index.compression.clone()
+            chunk.compression.clone()
         });
-        let part = format!("chunk {ci}");
-        let messages = summary
-            .stream_chunk(bytes, index)
-            .map_err(mcap_err(&part))?;
-        for m in messages {
-            let m = m.map_err(mcap_err(&part))?;
-            if m.channel.id != channel_id {
+        let buf = mcapio::decompress_chunk(&chunk, data, MAX_CHUNK_BYTES).map_err(chunk_err)?;
+        for rec in mcapio::chunk_records(&buf) {
+            let rec = rec.map_err(|e| chunk_err(e.into()))?;
+            let records::Record::Message { header, data } = rec else {
+                continue;
+            };
+            if header.channel_id != channel_id {
                 continue;
             }
             let index = experiences.len();
             let (rec, used): (ExperienceRecord, usize) =
-                bincode::serde::decode_from_slice(&m.data, bincode_config())
+                bincode::serde::decode_from_slice(&data, bincode_config())
                     .map_err(|source| Error::BadRecord {
                         path: p(),
                         index,
                         source,
                     })?;
-            if used != m.data.len() && !allow_trailing {
+            if used != data.len() && !allow_trailing {
                 return Err(Error::BadRecord {
                     path: p(),
                     index,
                     source: bincode::error::DecodeError::OtherString(format!(
                         "{} bytes left over after the record",
-                        m.data.len() - used
+                        data.len() - used
                     )),
                 });
             }

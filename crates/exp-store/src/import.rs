@@ -38,6 +38,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, MessageError, Result, TopicInfo, io_err};
 use crate::format::summary_topics;
 use crate::log::{LOG_METADATA_NAME, LogTopics};
+use crate::mcapio;
 use crate::ros2;
 use crate::smooth;
 
@@ -359,6 +360,9 @@ enum CommandType {
     TwistStamped,
     JsonTwist,
 }
+
+/// Log chunks that claim to decompress to more than this are damage (writers use a few MiB).
+const MAX_LOG_CHUNK_BYTES: u64 = 1 << 30;
 
 const POSE_TYPES: &str = "nav_msgs/msg/Odometry, geometry_msgs/msg/PoseStamped, \
 geometry_msgs/msg/PoseWithCovarianceStamped (cdr), foxglove.PoseInFrame (json)";
@@ -752,28 +756,35 @@ fn read_streams(path: &Path, bytes: &[u8], topics: &LogTopics) -> Result<Streams
             if !relevant {
                 continue;
             }
-            let in_file = index
-                .chunk_start_offset
-                .checked_add(index.chunk_length)
-                .is_some_and(|end| end <= bytes.len() as u64 && index.chunk_length >= 9);
-            if !in_file {
-                return Err(Error::BadIndex {
-                    path: path.to_path_buf(),
-                    index: format!("chunk index {ci}"),
-                });
-            }
-            let part = format!("chunk {ci}");
-            for m in s.stream_chunk(bytes, index).map_err(mcap_err(&part))? {
-                let m = m.map_err(mcap_err(&part))?;
+            let chunk_err = |e: mcapio::ChunkError| e.into_error(path, ci, MAX_LOG_CHUNK_BYTES);
+            let (chunk, data) =
+                mcapio::indexed_chunk(bytes, index, bytes.len()).map_err(chunk_err)?;
+            let buf =
+                mcapio::decompress_chunk(&chunk, data, MAX_LOG_CHUNK_BYTES).map_err(chunk_err)?;
+            for rec in mcapio::chunk_records(&buf) {
+                let rec = rec.map_err(|e| chunk_err(e.into()))?;
+                let mcap::records::Record::Message { header, data } = rec else {
+                    continue;
+                };
+                let Some(channel) = s.channels.get(&header.channel_id) else {
+                    continue;
+                };
+                let m = mcap::Message {
+                    channel: channel.clone(),
+                    sequence: header.sequence,
+                    log_time: header.log_time,
+                    publish_time: header.publish_time,
+                    data,
+                };
                 handle(&m, &mut decoders, &mut seen_channels)?;
             }
         }
         if s.chunk_indexes.is_empty() {
             // An unchunked file with a summary: read it linearly.
-            for m in mcap::MessageStream::new(bytes).map_err(mcap_err("messages"))? {
-                let m = m.map_err(mcap_err("messages"))?;
-                handle(&m, &mut decoders, &mut seen_channels)?;
-            }
+            mcapio::for_each_linear_message(bytes, false, MAX_LOG_CHUNK_BYTES, |m| {
+                handle(m, &mut decoders, &mut seen_channels)
+            })
+            .map_err(|e| e.into_error(path, 0, MAX_LOG_CHUNK_BYTES))??;
         }
         for idx in &s.metadata_indexes {
             if idx.name == LOG_METADATA_NAME
@@ -788,20 +799,19 @@ fn read_streams(path: &Path, bytes: &[u8], topics: &LogTopics) -> Result<Streams
             }
         }
     } else {
-        let opts = mcap::read::Options::IgnoreEndMagic;
-        let stream = mcap::MessageStream::new_with_options(bytes, opts.into())
-            .map_err(mcap_err("messages"))?;
-        for m in stream {
-            match m {
-                Ok(m) => handle(&m, &mut decoders, &mut seen_channels)?,
-                Err(e) => {
-                    warnings.push(format!(
-                        "the log is truncated or damaged ({e}); read the messages before the damage"
-                    ));
-                    break;
-                }
+        let read = mcapio::for_each_linear_message(bytes, true, MAX_LOG_CHUNK_BYTES, |m| {
+            handle(m, &mut decoders, &mut seen_channels)
+        });
+        match read {
+            Ok(result) => result?,
+            Err(e) => {
+                let e = e.into_error(path, 0, MAX_LOG_CHUNK_BYTES);
+                warnings.push(format!(
+                    "the log is truncated or damaged ({e}); read the messages before the damage"
+                ));
             }
         }
+        let opts = mcap::read::Options::IgnoreEndMagic;
         if let Ok(reader) = mcap::read::LinearReader::new_with_options(bytes, opts.into()) {
             for rec in reader {
                 match rec {

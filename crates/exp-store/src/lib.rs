@@ -51,6 +51,7 @@ pub mod format;
 pub mod foxglove;
 mod import;
 pub mod log;
+mod mcapio;
 pub mod ros2;
 mod smooth;
 

@@ -1,4 +1,6 @@
 //! exp-store's integration tests.
 
 mod common;
+mod fuzz;
 mod import;
+mod library;

@@ -1,0 +1,98 @@
+//! Fuzzing the library reader with proptest: real library files, mutated (bytes flipped,
+//! overwritten, cut, duplicated), must give `Ok` or an error, never a panic. With the CRC
+//! checks off, the mutations reach the MCAP, bincode and validation layers behind them.
+//!
+//! CI runs a short smoke run. For a long run:
+//! `EXP_FUZZ_CASES=200000 cargo test -p exp-store --release --test it fuzz -- --nocapture`.
+
+use std::path::Path;
+use std::sync::OnceLock;
+
+use exp_store::format::{self, DecodeOptions};
+use proptest::prelude::*;
+
+use crate::common;
+
+fn seeds() -> &'static [Vec<u8>] {
+    static SEEDS: OnceLock<Vec<Vec<u8>>> = OnceLock::new();
+    SEEDS.get_or_init(|| {
+        let p = Path::new("seed.mcap");
+        vec![
+            format::encode_library(p, &common::library(0, 1, 1)).unwrap(),
+            format::encode_library(p, &common::library(3, 5, 2)).unwrap(),
+            format::encode_library(p, &common::library(40, 30, 3)).unwrap(),
+        ]
+    })
+}
+
+#[derive(Debug, Clone)]
+enum Mutation {
+    Flip(usize, u8),
+    Set(usize, u8),
+    Truncate(usize),
+    /// Copy `len` bytes from one offset over another (moves records, indexes, lengths).
+    Splice(usize, usize, usize),
+    /// Write a little-endian u64 (a length or offset field) at an offset.
+    Word(usize, u64),
+}
+
+fn mutation() -> impl Strategy<Value = Mutation> {
+    let at = any::<usize>();
+    prop_oneof![
+        4 => (at.clone(), 1..=255u8).prop_map(|(i, b)| Mutation::Flip(i, b)),
+        2 => (at.clone(), any::<u8>()).prop_map(|(i, b)| Mutation::Set(i, b)),
+        1 => at.clone().prop_map(Mutation::Truncate),
+        1 => (at.clone(), at.clone(), 1..64usize).prop_map(|(a, b, n)| Mutation::Splice(a, b, n)),
+        2 => (at, prop_oneof![Just(0u64), Just(u64::MAX), Just(1 << 40), 0..100_000u64])
+            .prop_map(|(i, w)| Mutation::Word(i, w)),
+    ]
+}
+
+fn apply(bytes: &mut Vec<u8>, m: &Mutation) {
+    let n = bytes.len();
+    if n == 0 {
+        return;
+    }
+    match *m {
+        Mutation::Flip(i, b) => bytes[i % n] ^= b,
+        Mutation::Set(i, b) => bytes[i % n] = b,
+        Mutation::Truncate(i) => bytes.truncate(i % n),
+        Mutation::Splice(a, b, len) => {
+            let (a, b) = (a % n, b % n);
+            let len = len.min(n - a).min(n - b);
+            let src = bytes[a..a + len].to_vec();
+            bytes[b..b + len].copy_from_slice(&src);
+        }
+        Mutation::Word(i, w) => {
+            let i = i % n;
+            let end = (i + 8).min(n);
+            bytes[i..end].copy_from_slice(&w.to_le_bytes()[..end - i]);
+        }
+    }
+}
+
+fn cases() -> u32 {
+    std::env::var("EXP_FUZZ_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(300)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: cases(), failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn mutated_libraries_never_panic(seed in 0..3usize, muts in proptest::collection::vec(mutation(), 1..6)) {
+        let mut bytes = seeds()[seed].clone();
+        for m in &muts {
+            apply(&mut bytes, m);
+        }
+        let path = Path::new("fuzz.mcap");
+        for verify_crcs in [false, true] {
+            match format::decode_library_with(path, &bytes, DecodeOptions { verify_crcs }) {
+                Ok(_) => {}
+                Err(e) => prop_assert!(e.to_string().starts_with("fuzz.mcap: "), "{e}"),
+            }
+        }
+    }
+}
