@@ -4,3 +4,4 @@ mod common;
 mod fuzz;
 mod import;
 mod library;
+mod python;
