@@ -415,8 +415,8 @@ pub fn encode_library(path: &Path, lib: &Library) -> Result<Vec<u8>> {
 /// Options of [`decode_library_with`]; the defaults are what [`crate::load_library`] uses.
 #[derive(Debug, Clone, Copy)]
 pub struct DecodeOptions {
-    /// Check the CRC-32 of the data and summary sections (chunk CRCs are always checked).
-    /// Turned off only by the fuzz tests, to reach the parsers behind the checksums.
+    /// Check the CRC-32 of the data section, the summary section and every chunk. Turned
+    /// off only by the fuzz tests, to reach the parsers behind the checksums.
     pub verify_crcs: bool,
 }
 
@@ -659,7 +659,7 @@ pub fn decode_library_with(
         } else {
             chunk.compression.clone()
         });
-        let buf = mcapio::decompress_chunk(&chunk, data, MAX_CHUNK_BYTES).map_err(chunk_err)?;
+        let buf = mcapio::decompress_chunk(&chunk, data, MAX_CHUNK_BYTES, opts.verify_crcs).map_err(chunk_err)?;
         for rec in mcapio::chunk_records(&buf) {
             let rec = rec.map_err(|e| chunk_err(e.into()))?;
             let records::Record::Message { header, data } = rec else {

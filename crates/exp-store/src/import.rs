@@ -760,7 +760,7 @@ fn read_streams(path: &Path, bytes: &[u8], topics: &LogTopics) -> Result<Streams
             let (chunk, data) =
                 mcapio::indexed_chunk(bytes, index, bytes.len()).map_err(chunk_err)?;
             let buf =
-                mcapio::decompress_chunk(&chunk, data, MAX_LOG_CHUNK_BYTES).map_err(chunk_err)?;
+                mcapio::decompress_chunk(&chunk, data, MAX_LOG_CHUNK_BYTES, true).map_err(chunk_err)?;
             for rec in mcapio::chunk_records(&buf) {
                 let rec = rec.map_err(|e| chunk_err(e.into()))?;
                 let mcap::records::Record::Message { header, data } = rec else {

@@ -75,11 +75,13 @@ pub(crate) fn indexed_chunk<'a>(
     }
 }
 
-/// Decompresses a chunk's records (at most `max_uncompressed` bytes) and checks its CRC.
+/// Decompresses a chunk's records (at most `max_uncompressed` bytes) and checks its CRC
+/// (unless `verify_crc` is false: fuzzing only).
 pub(crate) fn decompress_chunk<'a>(
     header: &ChunkHeader,
     data: &'a [u8],
     max_uncompressed: u64,
+    verify_crc: bool,
 ) -> Result<Cow<'a, [u8]>, ChunkError> {
     if header.uncompressed_size > max_uncompressed {
         return Err(ChunkError::TooLarge(header.uncompressed_size));
@@ -101,7 +103,7 @@ pub(crate) fn decompress_chunk<'a>(
         ))
         .into());
     }
-    if header.uncompressed_crc != 0 {
+    if verify_crc && header.uncompressed_crc != 0 {
         let calculated = crc32fast::hash(&out);
         if calculated != header.uncompressed_crc {
             return Err(McapError::BadChunkCrc {
@@ -165,7 +167,7 @@ pub(crate) fn for_each_linear_message<E>(
     for rec in reader {
         match rec? {
             Record::Chunk { header, data } => {
-                let buf = decompress_chunk(&header, &data, max_uncompressed)?;
+                let buf = decompress_chunk(&header, &data, max_uncompressed, true)?;
                 for inner in chunk_records(&buf) {
                     if let Some(e) = handle(inner?, &mut channels)? {
                         return Ok(Err(e));

@@ -486,3 +486,54 @@ pub fn repeated_pushes(repeats: usize, seed: u64) -> Vec<PushSpec> {
     }
     out
 }
+
+/// Copies a library file through the mcap crate, changing its metadata and records.
+pub fn rewrite(
+    bytes: &[u8],
+    meta: impl Fn(&mut BTreeMap<String, String>),
+    record: impl Fn(Vec<u8>) -> Vec<u8>,
+) -> Vec<u8> {
+    rewrite_with(bytes, Some(mcap::Compression::Zstd), meta, record)
+}
+
+/// [`rewrite`] with a choice of chunk compression (`None`: uncompressed chunks).
+pub fn rewrite_with(
+    bytes: &[u8],
+    compression: Option<mcap::Compression>,
+    meta: impl Fn(&mut BTreeMap<String, String>),
+    record: impl Fn(Vec<u8>) -> Vec<u8>,
+) -> Vec<u8> {
+    let summary = mcap::Summary::read(bytes).unwrap().unwrap();
+    let mut m = mcap::read::metadata(bytes, &summary.metadata_indexes[0]).unwrap();
+    meta(&mut m.metadata);
+    let mut w = mcap::WriteOptions::new()
+        .profile("exp-library")
+        .compression(compression)
+        .create(std::io::Cursor::new(Vec::new()))
+        .unwrap();
+    w.write_metadata(&m).unwrap();
+    let mut channel = None;
+    for msg in mcap::MessageStream::new(bytes).unwrap() {
+        let msg = msg.unwrap();
+        let ch = *channel.get_or_insert_with(|| {
+            let s = msg.channel.schema.as_ref().unwrap();
+            let sid = w.add_schema(&s.name, &s.encoding, &s.data).unwrap();
+            w.add_channel(sid, &msg.channel.topic, &msg.channel.message_encoding, &msg.channel.metadata)
+                .unwrap()
+        });
+        let data = record(msg.data.into_owned());
+        w.write_to_known_channel(
+            &mcap::records::MessageHeader {
+                channel_id: ch,
+                sequence: msg.sequence,
+                log_time: msg.log_time,
+                publish_time: msg.publish_time,
+            },
+            &data,
+        )
+        .unwrap();
+    }
+    w.finish().unwrap();
+    w.into_inner().into_inner()
+}
+

@@ -1,6 +1,8 @@
 //! Fuzzing the library reader with proptest: real library files, mutated (bytes flipped,
 //! overwritten, cut, duplicated), must give `Ok` or an error, never a panic. With the CRC
-//! checks off, the mutations reach the MCAP, bincode and validation layers behind them.
+//! checks off (data, summary and chunk CRCs) and seeds with uncompressed chunks, the
+//! mutations reach the MCAP, bincode and validation layers behind them; a sanity test
+//! checks that they do (some mutants decode, some fail in the record decoder).
 //!
 //! CI runs a short smoke run. For a long run:
 //! `EXP_FUZZ_CASES=200000 cargo test -p exp-store --release --test it fuzz -- --nocapture`.
@@ -17,11 +19,18 @@ fn seeds() -> &'static [Vec<u8>] {
     static SEEDS: OnceLock<Vec<Vec<u8>>> = OnceLock::new();
     SEEDS.get_or_init(|| {
         let p = Path::new("seed.mcap");
-        vec![
-            format::encode_library(p, &common::library(0, 1, 1)).unwrap(),
-            format::encode_library(p, &common::library(3, 5, 2)).unwrap(),
-            format::encode_library(p, &common::library(40, 30, 3)).unwrap(),
-        ]
+        let zstd: Vec<Vec<u8>> = [(0, 1), (3, 5), (40, 30)]
+            .iter()
+            .enumerate()
+            .map(|(i, &(n, k))| format::encode_library(p, &common::library(n, k, i as u64)).unwrap())
+            .collect();
+        // Uncompressed copies: with the CRC checks off, mutations reach the records, the
+        // bincode decoder and exp-core's validation directly.
+        let raw: Vec<Vec<u8>> = zstd
+            .iter()
+            .map(|b| common::rewrite_with(b, None, |_| {}, |r| r))
+            .collect();
+        zstd.into_iter().chain(raw).collect()
     })
 }
 
@@ -82,7 +91,7 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: cases(), failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
-    fn mutated_libraries_never_panic(seed in 0..3usize, muts in proptest::collection::vec(mutation(), 1..6)) {
+    fn mutated_libraries_never_panic(seed in 0..6usize, muts in proptest::collection::vec(mutation(), 1..6)) {
         let mut bytes = seeds()[seed].clone();
         for m in &muts {
             apply(&mut bytes, m);
@@ -95,4 +104,25 @@ proptest! {
             }
         }
     }
+}
+
+/// The fuzzer is not stuck at the checksums: without them, mutants of uncompressed files
+/// reach the record decoder and validation (and some still decode).
+#[test]
+fn mutations_reach_the_record_decoder() {
+    let bytes = &seeds()[5];
+    let (mut decoded, mut record_errors, mut experience_errors) = (0, 0, 0);
+    for i in (0..bytes.len()).step_by(3) {
+        let mut b = bytes.clone();
+        b[i] ^= 0x01;
+        match format::decode_library_with(Path::new("x.mcap"), &b, DecodeOptions { verify_crcs: false }) {
+            Ok(_) => decoded += 1,
+            Err(exp_store::Error::BadRecord { .. }) => record_errors += 1,
+            Err(exp_store::Error::BadExperience { .. } | exp_store::Error::CovarianceMismatch { .. }) => {
+                experience_errors += 1;
+            }
+            Err(_) => {}
+        }
+    }
+    assert!(decoded > 100 && record_errors > 0 && experience_errors > 0, "{decoded} {record_errors} {experience_errors}");
 }

@@ -1,6 +1,5 @@
 //! The library file: lossless round trips, statistics, determinism, versions and bad files.
 
-use std::collections::BTreeMap;
 use std::path::Path;
 
 use exp_core::na::{Matrix3, Vector3};
@@ -158,46 +157,6 @@ fn same_library_same_bytes_and_a_summary_with_indexes() {
 
 // ---- rewriting files, for version and format tests ------------------------------------
 
-/// Copies a library file through the mcap crate, changing its metadata and records.
-fn rewrite(
-    bytes: &[u8],
-    meta: impl Fn(&mut BTreeMap<String, String>),
-    record: impl Fn(Vec<u8>) -> Vec<u8>,
-) -> Vec<u8> {
-    let summary = mcap::Summary::read(bytes).unwrap().unwrap();
-    let mut m = mcap::read::metadata(bytes, &summary.metadata_indexes[0]).unwrap();
-    meta(&mut m.metadata);
-    let mut w = mcap::WriteOptions::new()
-        .profile("exp-library")
-        .compression(Some(mcap::Compression::Zstd))
-        .create(std::io::Cursor::new(Vec::new()))
-        .unwrap();
-    w.write_metadata(&m).unwrap();
-    let mut channel = None;
-    for msg in mcap::MessageStream::new(bytes).unwrap() {
-        let msg = msg.unwrap();
-        let ch = *channel.get_or_insert_with(|| {
-            let s = msg.channel.schema.as_ref().unwrap();
-            let sid = w.add_schema(&s.name, &s.encoding, &s.data).unwrap();
-            w.add_channel(sid, &msg.channel.topic, &msg.channel.message_encoding, &msg.channel.metadata)
-                .unwrap()
-        });
-        let data = record(msg.data.into_owned());
-        w.write_to_known_channel(
-            &mcap::records::MessageHeader {
-                channel_id: ch,
-                sequence: msg.sequence,
-                log_time: msg.log_time,
-                publish_time: msg.publish_time,
-            },
-            &data,
-        )
-        .unwrap();
-    }
-    w.finish().unwrap();
-    w.into_inner().into_inner()
-}
-
 fn decode_err(name: &str, bytes: &[u8]) -> Error {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join(name);
@@ -214,10 +173,10 @@ fn versions_unknown_major_is_an_error_newer_minor_reads() {
     let lib = common::library(5, 8, 2);
     let bytes = format::encode_library(Path::new("v.mcap"), &lib).unwrap();
     // Copying without changes reads back the same library.
-    let same = rewrite(&bytes, |_| {}, |r| r);
+    let same = common::rewrite(&bytes, |_| {}, |r| r);
     assert_eq!(format::decode_library(Path::new("v.mcap"), &same).unwrap().0, lib);
 
-    let v2 = rewrite(&bytes, |m| {
+    let v2 = common::rewrite(&bytes, |m| {
         m.insert("version".into(), "2.0".into());
     }, |r| r);
     let err = decode_err("v2.mcap", &v2);
@@ -226,7 +185,7 @@ fn versions_unknown_major_is_an_error_newer_minor_reads() {
     assert!(msg.contains("v2.mcap") && msg.contains("version 2.0") && msg.contains("1.x"), "{msg}");
 
     // A newer minor version appends fields: this reader skips them.
-    let v1_7 = rewrite(&bytes, |m| {
+    let v1_7 = common::rewrite(&bytes, |m| {
         m.insert("version".into(), "1.7".into());
     }, |mut r| {
         r.extend_from_slice(&[1, 2, 3, 4]);
@@ -234,14 +193,14 @@ fn versions_unknown_major_is_an_error_newer_minor_reads() {
     });
     assert_eq!(format::decode_library(Path::new("v.mcap"), &v1_7).unwrap().0, lib);
     // ...but trailing bytes in a record of its own version are corruption.
-    let extra = rewrite(&bytes, |_| {}, |mut r| {
+    let extra = common::rewrite(&bytes, |_| {}, |mut r| {
         r.push(0);
         r
     });
     let msg = decode_err("extra.mcap", &extra).to_string();
     assert!(msg.contains("extra.mcap: experience record 0 does not decode"), "{msg}");
 
-    let garbage = rewrite(&bytes, |m| {
+    let garbage = common::rewrite(&bytes, |m| {
         m.insert("version".into(), "one".into());
     }, |r| r);
     let msg = decode_err("g.mcap", &garbage).to_string();
@@ -252,21 +211,21 @@ fn versions_unknown_major_is_an_error_newer_minor_reads() {
 fn a_library_of_another_format_or_with_swapped_frames_is_rejected() {
     let lib = common::library(3, 4, 5);
     let bytes = format::encode_library(Path::new("l.mcap"), &lib).unwrap();
-    let other = rewrite(&bytes, |m| {
+    let other = common::rewrite(&bytes, |m| {
         m.insert("format".into(), "someone-elses-library".into());
     }, |r| r);
     let err = decode_err("other.mcap", &other);
     assert!(matches!(err, Error::WrongFormat { .. }), "{err:?}");
     assert!(err.to_string().contains("\"someone-elses-library\""));
 
-    let no_object = rewrite(&bytes, |m| {
+    let no_object = common::rewrite(&bytes, |m| {
         m.remove("object_footprint");
     }, |r| r);
     let msg = decode_err("nofp.mcap", &no_object).to_string();
     assert!(msg.contains("`object_footprint` is missing"), "{msg}");
 
     // A record that says its robot poses are robot_from_object.
-    let swapped = rewrite(&bytes, |_| {}, |r| {
+    let swapped = common::rewrite(&bytes, |_| {}, |r| {
         let (mut rec, _): (ExperienceRecord, usize) =
             bincode::serde::decode_from_slice(&r, bincode_cfg()).unwrap();
         rec.robot_frame = "robot_from_object".into();
@@ -280,7 +239,7 @@ fn a_library_of_another_format_or_with_swapped_frames_is_rejected() {
     );
 
     // A record whose stored covariance disagrees with its M2.
-    let cov = rewrite(&bytes, |_| {}, |r| {
+    let cov = common::rewrite(&bytes, |_| {}, |r| {
         let (mut rec, _): (ExperienceRecord, usize) =
             bincode::serde::decode_from_slice(&r, bincode_cfg()).unwrap();
         rec.covariance[0][0] += 1.0;
