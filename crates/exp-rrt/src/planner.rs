@@ -1,0 +1,945 @@
+//! The Exp-RRT push planner (paper, section 2) over an experience [`Library`] and a [`Map`].
+//!
+//! The tree's states are object poses. Each iteration samples the goal with probability
+//! [`ExpRrtConfig::goal_bias`] (the paper's `1 - p`) or a uniform pose in the map; the
+//! closest node is the one of maximum Eq. 3 similarity ([`SimilarityIndex`]); the object is
+//! imagined at that node, every experience's mean final pose is projected from there, and
+//! the candidates are checked lazily in decreasing similarity to the sample: the first one
+//! that is collision-free becomes the new node. Collision-free means, against the map's
+//! obstacles and bounds:
+//!
+//! - the object's footprint at the 7 sigma points of the projected final-pose distribution
+//!   ([`PoseGaussian::sigma_points`]);
+//! - the object's and the robot's footprints along the whole recorded trajectory, at poses
+//!   subdivided so that no point of a footprint moves more than
+//!   [`ExpRrtConfig::collision_step_m`] (5 cm) between two checked poses: every obstacle at
+//!   least 5 cm thick that the swept footprint reaches into is hit by a checked pose;
+//! - with [`ExpRrtConfig::transits`], a robot transit from where the previous push left the
+//!   robot (or from the robot's start) to the push's start pose, around the object
+//!   ([`crate::transit`]).
+//!
+//! Each (node, experience) pair is tried at most once, so repeated goal samples do not add
+//! duplicate nodes and a tree that can grow no further stops with
+//! [`SearchFailure::Exhausted`](crate::SearchFailure::Exhausted).
+
+use std::f64::consts::PI;
+use std::time::{Duration, Instant};
+
+use exp_core::na::{Isometry2, Point2, SymmetricEigen};
+use exp_core::parry2d::bounding_volume::Aabb;
+use exp_core::rng::DetRng;
+use exp_core::{
+    Global, Library, Map, Object, PoseGaussian, Robot, Se2, SigmaParams, Stationary,
+    similarity_raw,
+};
+use rand::RngExt as _;
+
+use crate::collision::{MapChecker, PlacedShape};
+use crate::error::{Approach, Error, PlanError, PoseProblem, PoseRole, Result};
+use crate::index::SimilarityIndex;
+use crate::rrt::{
+    Deadline, Extender, GoalRegion, IterationLimit, NodeLimit, NodeRef, Rrt, TreeExport,
+};
+use crate::transit::{DiscSpace, TransitConfig, plan_disc_path_within, polyline_poses};
+
+/// Which experiences are too uncertain to plan with (the journal version of the paper
+/// eliminates high-variance sequences "to improve plan safety and reliability").
+///
+/// An experience is left out when the standard deviation of its final position along its
+/// major axis, or of its final heading, exceeds the threshold.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VarianceFilter {
+    /// Largest accepted position standard deviation, metres (default 0.10 m: the sigma
+    /// points then lie within about 0.17 m of the mean, under the 0.2 m goal tolerance).
+    pub max_position_std_m: f64,
+    /// Largest accepted heading standard deviation, radians (default 0.15 rad, about 8.6
+    /// degrees: sigma points within about 15 degrees, under the pi/9 goal tolerance).
+    pub max_theta_std_rad: f64,
+}
+
+impl Default for VarianceFilter {
+    fn default() -> Self {
+        Self {
+            max_position_std_m: 0.10,
+            max_theta_std_rad: 0.15,
+        }
+    }
+}
+
+impl VarianceFilter {
+    /// Whether a distribution passes.
+    #[must_use]
+    pub fn accepts<A, B>(&self, g: &PoseGaussian<A, B>) -> bool {
+        g.position_std_max() <= self.max_position_std_m && g.theta_std() <= self.max_theta_std_rad
+    }
+}
+
+/// Exp-RRT's settings. [`Default`] gives the paper's values where the paper has one.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExpRrtConfig {
+    /// Goal reached within this distance, metres (paper: 0.2).
+    pub goal_tolerance_m: f64,
+    /// ... and within this orientation difference, radians (paper: pi/9).
+    pub goal_tolerance_rad: f64,
+    /// Largest tree (paper: 33,750 nodes).
+    pub max_nodes: usize,
+    /// Most iterations (samples drawn, including those that add no node); `None` for
+    /// 20 times `max_nodes`.
+    pub max_iterations: Option<u64>,
+    /// Give up after this long (none by default).
+    pub deadline: Option<Duration>,
+    /// d_max of Eq. 3; `None` for the map's diagonal (the paper's choice).
+    pub d_max: Option<f64>,
+    /// Probability that the sample is the goal: the paper samples "a random object pose with
+    /// probability p or the goal with probability 1 - p", so `p = 1 - goal_bias`. Default
+    /// 0.3 (measured on the shipped maps: pushes per plan and search time both improve from
+    /// OMPL's 0.05 up to about 0.3; see the crate docs).
+    pub goal_bias: f64,
+    /// Leave out high-variance experiences; `None` keeps all.
+    pub variance_filter: Option<VarianceFilter>,
+    /// Sigma point spread (default kappa = 0: points at +-sqrt(3) sigma).
+    pub sigma: SigmaParams,
+    /// Check the object at the 7 sigma points (default); `false` checks the mean only
+    /// (an ablation).
+    pub check_sigma_points: bool,
+    /// Largest motion of any footprint point between two checked poses of a swept
+    /// trajectory, metres (default 0.05: no obstacle 5 cm thick can be skipped).
+    pub collision_step_m: f64,
+    /// Plan the robot's transits between pushes during the search (default). `false`
+    /// plans pushes only (the steps' transits are then empty), as the OMPL peers do.
+    pub transits: bool,
+    /// Settings of the transit planner.
+    pub transit: TransitConfig,
+}
+
+impl Default for ExpRrtConfig {
+    fn default() -> Self {
+        Self {
+            goal_tolerance_m: 0.2,
+            goal_tolerance_rad: PI / 9.0,
+            max_nodes: 33_750,
+            max_iterations: None,
+            deadline: None,
+            d_max: None,
+            goal_bias: 0.3,
+            variance_filter: Some(VarianceFilter::default()),
+            sigma: SigmaParams::default(),
+            check_sigma_points: true,
+            collision_step_m: 0.05,
+            transits: true,
+            transit: TransitConfig::default(),
+        }
+    }
+}
+
+impl ExpRrtConfig {
+    fn validate(&self) -> Result<()> {
+        let positive = |field: &'static str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::InvalidConfig {
+                    field,
+                    reason: format!("must be a positive finite number, got {v}"),
+                })
+            }
+        };
+        positive("goal_tolerance_m", self.goal_tolerance_m)?;
+        positive("goal_tolerance_rad", self.goal_tolerance_rad)?;
+        positive("collision_step_m", self.collision_step_m)?;
+        positive("transit.range_m", self.transit.range_m)?;
+        if let Some(d) = self.d_max {
+            positive("d_max", d)?;
+        }
+        if !(self.transit.contact_tolerance_m.is_finite() && self.transit.contact_tolerance_m >= 0.0)
+        {
+            return Err(Error::InvalidConfig {
+                field: "transit.contact_tolerance_m",
+                reason: format!(
+                    "must be a non-negative finite number, got {}",
+                    self.transit.contact_tolerance_m
+                ),
+            });
+        }
+        for (field, p) in [
+            ("goal_bias", self.goal_bias),
+            ("transit.goal_bias", self.transit.goal_bias),
+        ] {
+            if !(0.0..=1.0).contains(&p) {
+                return Err(Error::InvalidConfig {
+                    field,
+                    reason: format!("must be a probability in [0, 1], got {p}"),
+                });
+            }
+        }
+        if self.max_nodes == 0 {
+            return Err(Error::InvalidConfig {
+                field: "max_nodes",
+                reason: "must be at least 1".into(),
+            });
+        }
+        if !(self.sigma.kappa.is_finite() && self.sigma.kappa > -3.0) {
+            return Err(Error::InvalidConfig {
+                field: "sigma.kappa",
+                reason: format!("must exceed -3, got {}", self.sigma.kappa),
+            });
+        }
+        if let Some(f) = self.variance_filter {
+            positive("variance_filter.max_position_std_m", f.max_position_std_m)?;
+            positive("variance_filter.max_theta_std_rad", f.max_theta_std_rad)?;
+        }
+        Ok(())
+    }
+}
+
+/// One push of a plan, everything in the global frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanStep {
+    /// The experience to replay.
+    pub experience: u32,
+    /// The object's pose when the push starts (the previous step's expected mean).
+    pub object_start: Se2<Global, Object>,
+    /// The expected final pose distribution of the object.
+    pub expected: PoseGaussian<Global, Object>,
+    /// The object's expected poses along the push, one per sequence sample.
+    pub object_path: Vec<Se2<Global, Object>>,
+    /// The robot's poses along the push, one per sequence sample (`robot_path[0]` is where
+    /// the robot must stand before the first command).
+    pub robot_path: Vec<Se2<Global, Robot>>,
+    /// The robot's transit before this push: from where the previous push left it (or from
+    /// the robot's start) to `robot_path[0]`, as straight segments between these poses.
+    /// Empty for the first step without a robot start, and when transits are not planned.
+    pub transit: Vec<Se2<Global, Robot>>,
+}
+
+/// Counters and timings of one planning call.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PlanStats {
+    /// Nodes in the Exp-RRT tree.
+    pub nodes: usize,
+    /// Iterations (samples) of the search.
+    pub iterations: u64,
+    /// Full candidate checks (sigma points and swept footprints of one experience from one
+    /// node): the unit the OMPL peers count.
+    pub collision_checks: u64,
+    /// Candidate checks settled by the broad phase alone (nothing near the whole push).
+    pub broad_phase_clear: u64,
+    /// Single footprint placements tested against the map.
+    pub shape_checks: u64,
+    /// Candidates rejected because no robot transit to them was found.
+    pub transit_rejections: u64,
+    /// Transit RRT searches run (a transit whose straight segment is free needs none).
+    pub transit_searches: u64,
+    /// Time in the tree search (including the transit checks made during it).
+    pub search_time: Duration,
+    /// Time spent planning transits (part of `search_time`).
+    pub transit_time: Duration,
+    /// The whole call.
+    pub total_time: Duration,
+}
+
+/// A push plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// The pushes, in order.
+    pub steps: Vec<PlanStep>,
+    /// How it was found.
+    pub stats: PlanStats,
+}
+
+impl Plan {
+    /// The object's expected final pose (the start for an empty plan is not known here, so
+    /// `None` then).
+    #[must_use]
+    pub fn final_pose(&self) -> Option<Se2<Global, Object>> {
+        self.steps.last().map(|s| s.expected.mean())
+    }
+}
+
+/// The Exp-RRT tree for drawing: object poses, parent indices and, per node, the id of the
+/// experience whose push created it.
+pub type SearchTree = TreeExport<Se2<Global, Object>>;
+
+/// A plan or the reason there is none, with the tree and the statistics either way.
+#[derive(Debug, Clone)]
+pub struct PlanReport {
+    /// The plan.
+    pub result: std::result::Result<Plan, PlanError>,
+    /// The search tree (empty when a pose was invalid).
+    pub tree: SearchTree,
+    /// Statistics (also inside a successful plan).
+    pub stats: PlanStats,
+}
+
+/// An experience prepared for planning: its poses in the push's stationary frame.
+#[derive(Debug, Clone)]
+struct Primitive {
+    id: u32,
+    mean: Se2<Stationary, Object>,
+    outcome: PoseGaussian<Stationary, Object>,
+    object_path: Vec<Se2<Stationary, Object>>,
+    robot_path: Vec<Se2<Stationary, Robot>>,
+    object_sweep: Vec<Isometry2<f64>>,
+    robot_sweep: Vec<Isometry2<f64>>,
+    /// `[min x, max x, min y, max y]` covering every footprint the check places.
+    local_box: [f64; 4],
+}
+
+/// The edge of the Exp-RRT tree: which experience, where it leaves the robot, and the
+/// transit that leads to it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PushEdge {
+    /// The experience id.
+    pub experience: u32,
+    primitive: usize,
+    /// The robot's pose at the end of the push.
+    pub robot_end: Se2<Global, Robot>,
+    /// The transit's waypoints before the push (empty when none is needed or planned).
+    pub transit: Vec<Point2<f64>>,
+}
+
+/// The Exp-RRT planner for one object (library) in one map. Build once, plan many times,
+/// from many threads: it is immutable and `Sync`.
+///
+/// ```
+/// use exp_core::rng::rng_from_seed;
+/// use exp_core::{Map, Se2};
+/// use exp_rrt::synthetic::{kinematic_library, KinematicSpec};
+/// use exp_rrt::{ExpRrtConfig, ExpRrtPlanner};
+///
+/// let map = Map::from_toml_str(r#"
+/// name = "two-boxes"
+/// [bounds]
+/// min = [0.0, 0.0]
+/// max = [8.0, 8.0]
+/// [[obstacles]]
+/// kind = "box"
+/// center = [4.0, 2.5]
+/// size = [1.0, 5.0]
+/// "#)?;
+/// let library = kinematic_library(&KinematicSpec::default());
+/// let planner = ExpRrtPlanner::new(&library, &map, ExpRrtConfig::default()).unwrap();
+/// let start = Se2::new(1.5, 1.5, 0.0)?;
+/// let goal = Se2::new(6.5, 1.5, 0.0)?;
+/// let plan = planner.plan(start, None, goal, &mut rng_from_seed(1)).unwrap();
+/// let end = plan.final_pose().unwrap();
+/// assert!(end.distance(&goal) <= 0.2 && end.angle_to(&goal) <= std::f64::consts::PI / 9.0);
+/// # Ok::<(), exp_core::Error>(())
+/// ```
+#[derive(Debug)]
+pub struct ExpRrtPlanner {
+    config: ExpRrtConfig,
+    bounds: exp_core::Bounds,
+    d_max: f64,
+    checker: MapChecker,
+    object: PlacedShape,
+    robot: PlacedShape,
+    primitives: Vec<Primitive>,
+    filtered_out: Vec<u32>,
+}
+
+impl ExpRrtPlanner {
+    /// Prepares a planner: validates the library, the map and the configuration, filters
+    /// out high-variance experiences, and precomputes every experience's swept poses.
+    pub fn new(library: &Library, map: &Map, config: ExpRrtConfig) -> Result<Self> {
+        config.validate()?;
+        library.validate()?;
+        map.validate()?;
+        let object = PlacedShape::new(&library.object_footprint);
+        let robot = PlacedShape::new(&library.robot_footprint);
+        let mut primitives = Vec::new();
+        let mut filtered_out = Vec::new();
+        for e in &library.experiences {
+            let outcome = e.outcome_gaussian();
+            if config.variance_filter.is_some_and(|f| !f.accepts(&outcome)) {
+                filtered_out.push(e.id);
+                continue;
+            }
+            primitives.push(Primitive::new(e, outcome, &object, &robot, &config));
+        }
+        if primitives.is_empty() {
+            return Err(Error::NoUsableExperience {
+                total: library.experiences.len(),
+                filtered: filtered_out.len(),
+            });
+        }
+        Ok(Self {
+            d_max: config.d_max.unwrap_or_else(|| map.diagonal()),
+            bounds: map.bounds,
+            checker: MapChecker::new(map),
+            object,
+            robot,
+            primitives,
+            filtered_out,
+            config,
+        })
+    }
+
+    /// The configuration.
+    #[must_use]
+    pub fn config(&self) -> &ExpRrtConfig {
+        &self.config
+    }
+
+    /// d_max of Eq. 3 in use.
+    #[must_use]
+    pub fn d_max(&self) -> f64 {
+        self.d_max
+    }
+
+    /// The accelerated map checker.
+    #[must_use]
+    pub fn checker(&self) -> &MapChecker {
+        &self.checker
+    }
+
+    /// Ids of the experiences the planner uses, in library order.
+    #[must_use]
+    pub fn usable_experiences(&self) -> Vec<u32> {
+        self.primitives.iter().map(|p| p.id).collect()
+    }
+
+    /// Ids of the experiences the variance filter left out.
+    #[must_use]
+    pub fn filtered_out(&self) -> &[u32] {
+        &self.filtered_out
+    }
+
+    /// Whether the object may rest at `pose`: inside the bounds, clear of obstacles.
+    pub fn check_object_pose(&self, pose: &Se2<Global, Object>) -> Result<(), PoseProblem> {
+        let b = &self.bounds;
+        if !(pose.x() >= b.min[0] && pose.x() <= b.max[0] && pose.y() >= b.min[1] && pose.y() <= b.max[1])
+        {
+            return Err(PoseProblem::OutsideBounds);
+        }
+        if self.checker.collides(&self.object, pose.isometry()) {
+            return Err(PoseProblem::Collides);
+        }
+        Ok(())
+    }
+
+    /// Whether the robot may stand at `pose` with the object at `object`: inside the bounds,
+    /// clear of obstacles, overlapping the object by no more than the contact tolerance.
+    pub fn check_robot_pose(
+        &self,
+        pose: &Se2<Global, Robot>,
+        object: &Se2<Global, Object>,
+    ) -> Result<(), PoseProblem> {
+        let b = &self.bounds;
+        if !(pose.x() >= b.min[0] && pose.x() <= b.max[0] && pose.y() >= b.min[1] && pose.y() <= b.max[1])
+        {
+            return Err(PoseProblem::OutsideBounds);
+        }
+        if self.checker.collides(&self.robot, pose.isometry()) {
+            return Err(PoseProblem::Collides);
+        }
+        let depth = match exp_core::parry2d::query::contact(
+            pose.isometry(),
+            self.robot.shape.as_ref(),
+            object.isometry(),
+            self.object.shape.as_ref(),
+            0.0,
+        ) {
+            Ok(Some(c)) => -c.dist,
+            Ok(None) => 0.0,
+            Err(_) => f64::INFINITY,
+        };
+        if depth > self.config.transit.contact_tolerance_m {
+            return Err(PoseProblem::OverlapsObject);
+        }
+        Ok(())
+    }
+
+    /// Whether pushing with `experience` from `object_start` is collision-free (sigma points
+    /// and swept footprints; not the transit). `None` if the planner does not use that
+    /// experience. Execution uses it to re-check the rest of a plan.
+    #[must_use]
+    pub fn check_push(&self, experience: u32, object_start: &Se2<Global, Object>) -> Option<bool> {
+        let i = self.primitives.iter().position(|p| p.id == experience)?;
+        let mut counters = Counters::default();
+        Some(self.push_free(i, &object_start.retag(), &mut counters))
+    }
+
+    /// A collision-free robot transit from `from` to `to` with the object resting at
+    /// `object` (straight segments between the returned poses, `from` first, `to` last),
+    /// or `None` if none was found within the transit node budget. Execution uses it to
+    /// find that "the next transit is blocked".
+    #[must_use]
+    pub fn plan_transit(
+        &self,
+        from: &Se2<Global, Robot>,
+        to: &Se2<Global, Robot>,
+        object: &Se2<Global, Object>,
+        rng: &mut DetRng,
+    ) -> Option<Vec<Se2<Global, Robot>>> {
+        let mut counters = Counters::default();
+        self.transit_points(from, to, object, self.config.transit.max_nodes, rng, &mut counters)
+            .map(|pts| polyline_poses(&pts, from, to))
+    }
+
+    fn transit_points(
+        &self,
+        from: &Se2<Global, Robot>,
+        to: &Se2<Global, Robot>,
+        object: &Se2<Global, Object>,
+        max_nodes: usize,
+        rng: &mut DetRng,
+        counters: &mut Counters,
+    ) -> Option<Vec<Point2<f64>>> {
+        let started = Instant::now();
+        let (a, b) = (from.position(), to.position());
+        let space = DiscSpace::for_transit(
+            &self.checker,
+            self.robot.radius,
+            &self.object.shape,
+            *object.isometry(),
+            self.config.transit.contact_tolerance_m,
+            &a,
+            &b,
+        );
+        let result = if space.segment_free(&a, &b) {
+            Some(vec![a, b])
+        } else {
+            counters.transit_searches += 1;
+            plan_disc_path_within(&space, a, b, &self.config.transit, max_nodes, rng)
+        };
+        counters.transit_time += started.elapsed();
+        result
+    }
+
+    /// Plans pushes taking the object from `object_start` into the goal region around
+    /// `goal`. With `robot_start`, the first push is preceded by a transit from there.
+    pub fn plan(
+        &self,
+        object_start: Se2<Global, Object>,
+        robot_start: Option<Se2<Global, Robot>>,
+        goal: Se2<Global, Object>,
+        rng: &mut DetRng,
+    ) -> std::result::Result<Plan, PlanError> {
+        self.plan_detailed(object_start, robot_start, goal, rng).result
+    }
+
+    /// [`ExpRrtPlanner::plan`], also returning the search tree and the statistics when no
+    /// plan is found.
+    pub fn plan_detailed(
+        &self,
+        object_start: Se2<Global, Object>,
+        robot_start: Option<Se2<Global, Robot>>,
+        goal: Se2<Global, Object>,
+        rng: &mut DetRng,
+    ) -> PlanReport {
+        let started = Instant::now();
+        let empty_tree = || SearchTree {
+            states: Vec::new(),
+            parents: Vec::new(),
+            payload_ids: Vec::new(),
+        };
+        let invalid = |role, pose: [f64; 3], problem| PlanReport {
+            result: Err(PlanError::InvalidPose {
+                role,
+                pose,
+                problem,
+            }),
+            tree: empty_tree(),
+            stats: PlanStats::default(),
+        };
+        if let Err(p) = self.check_object_pose(&object_start) {
+            return invalid(PoseRole::ObjectStart, object_start.to_array(), p);
+        }
+        if let Err(p) = self.check_object_pose(&goal) {
+            return invalid(PoseRole::ObjectGoal, goal.to_array(), p);
+        }
+        if let Some(r) = &robot_start
+            && let Err(p) = self.check_robot_pose(r, &object_start)
+        {
+            return invalid(PoseRole::RobotStart, r.to_array(), p);
+        }
+
+        let goal_region = PoseGoal {
+            goal,
+            tol_m: self.config.goal_tolerance_m,
+            tol_rad: self.config.goal_tolerance_rad,
+        };
+        let b = self.bounds;
+        let sampler = move |rng: &mut DetRng| {
+            Se2::<Global, Object>::new_unchecked(
+                rng.random_range(b.min[0]..=b.max[0]),
+                rng.random_range(b.min[1]..=b.max[1]),
+                rng.random_range(-PI..=PI),
+            )
+        };
+        let extender = PushExtender {
+            planner: self,
+            robot_start,
+            tried: Vec::new(),
+            words: self.primitives.len().div_ceil(64),
+            untried: self.primitives.len() as u64,
+            sims: vec![0.0; self.primitives.len()],
+            counters: Counters::default(),
+        };
+        let max_iterations = self
+            .config
+            .max_iterations
+            .unwrap_or(self.config.max_nodes as u64 * 20);
+        let object = &self.object;
+        let checker = &self.checker;
+        let validity =
+            move |p: &Se2<Global, Object>| !checker.collides(object, p.isometry());
+        let mut rrt = Rrt::new(
+            sampler,
+            SimilarityIndex::<Global, Object>::new(&self.bounds, self.d_max),
+            extender,
+            goal_region,
+        )
+        .with_validity(validity)
+        .with_goal_bias(self.config.goal_bias)
+        .with_termination((
+            NodeLimit(self.config.max_nodes),
+            (
+                IterationLimit(max_iterations),
+                self.config.deadline.map(Deadline),
+            ),
+        ));
+        let search = rrt.solve(object_start, rng);
+        let counters = rrt.extender.counters;
+        let mut stats = PlanStats {
+            nodes: search.tree.len(),
+            iterations: search.iterations,
+            collision_checks: counters.full_checks,
+            broad_phase_clear: counters.broad_phase_clear,
+            shape_checks: counters.shape_checks,
+            transit_rejections: counters.transit_rejections,
+            transit_searches: counters.transit_searches,
+            search_time: search.elapsed,
+            transit_time: counters.transit_time,
+            total_time: Duration::ZERO,
+        };
+        let tree = search.tree.export(|e: &PushEdge| e.experience);
+        let result = match search.path() {
+            Ok(path) => {
+                let mut steps = Vec::with_capacity(path.edges.len());
+                let mut robot_before = robot_start;
+                for (k, edge) in path.edges.iter().enumerate() {
+                    let prim = &self.primitives[edge.primitive];
+                    let g_s: Se2<Global, Stationary> = path.states[k].retag();
+                    let robot_path: Vec<Se2<Global, Robot>> =
+                        prim.robot_path.iter().map(|p| g_s * *p).collect();
+                    let transit = match robot_before {
+                        Some(from) if !edge.transit.is_empty() => {
+                            polyline_poses(&edge.transit, &from, &robot_path[0])
+                        }
+                        _ => Vec::new(),
+                    };
+                    robot_before = Some(edge.robot_end);
+                    steps.push(PlanStep {
+                        experience: edge.experience,
+                        object_start: path.states[k],
+                        expected: prim.outcome.transformed(&g_s),
+                        object_path: prim.object_path.iter().map(|p| g_s * *p).collect(),
+                        robot_path,
+                        transit,
+                    });
+                }
+                stats.total_time = started.elapsed();
+                Ok(Plan { steps, stats })
+            }
+            Err(failure) => {
+                stats.total_time = started.elapsed();
+                Err(PlanError::NotFound {
+                    failure,
+                    nodes: search.tree.len(),
+                    best: search.best.map(|(id, _)| {
+                        let pose = *search.tree.state(id);
+                        Approach {
+                            pose,
+                            distance_m: pose.distance(&goal),
+                            angle_rad: pose.angle_to(&goal),
+                        }
+                    }),
+                })
+            }
+        };
+        PlanReport {
+            result,
+            tree,
+            stats,
+        }
+    }
+
+    /// The full collision check of primitive `i` pushed from `g_s`: true if free.
+    fn push_free(&self, i: usize, g_s: &Se2<Global, Stationary>, c: &mut Counters) -> bool {
+        c.full_checks += 1;
+        let prim = &self.primitives[i];
+        let iso = g_s.isometry();
+        // Broad phase: the box around everything this check would place.
+        let [x0, x1, y0, y1] = prim.local_box;
+        let corners = [
+            iso.transform_point(&Point2::new(x0, y0)),
+            iso.transform_point(&Point2::new(x1, y0)),
+            iso.transform_point(&Point2::new(x0, y1)),
+            iso.transform_point(&Point2::new(x1, y1)),
+        ];
+        let (mut lo, mut hi) = (corners[0], corners[0]);
+        for p in &corners[1..] {
+            lo = lo.inf(p);
+            hi = hi.sup(p);
+        }
+        if self.checker.region_clear(&Aabb::new(lo, hi)) {
+            c.broad_phase_clear += 1;
+            return true;
+        }
+        let mut collides = |shape: &PlacedShape, at: &Isometry2<f64>| {
+            c.shape_checks += 1;
+            self.checker.collides(shape, at)
+        };
+        // The final mean first: the likeliest to collide of all the placements.
+        let mean = *g_s * prim.mean;
+        if collides(&self.object, mean.isometry()) {
+            return false;
+        }
+        if self.config.check_sigma_points {
+            let expected = prim.outcome.transformed(g_s);
+            for sp in &expected.sigma_points(self.config.sigma)[1..] {
+                if collides(&self.object, sp.pose.isometry()) {
+                    return false;
+                }
+            }
+        }
+        for local in &prim.object_sweep {
+            if collides(&self.object, &(iso * local)) {
+                return false;
+            }
+        }
+        for local in &prim.robot_sweep {
+            if collides(&self.robot, &(iso * local)) {
+                return false;
+            }
+        }
+        true
+    }
+}
+
+impl Primitive {
+    fn new(
+        e: &exp_core::Experience,
+        outcome: PoseGaussian<Stationary, Object>,
+        object: &PlacedShape,
+        robot: &PlacedShape,
+        config: &ExpRrtConfig,
+    ) -> Self {
+        let seq = &e.sequence;
+        let origin: Se2<Global, Stationary> = Se2::identity();
+        let (object_path, robot_path): (Vec<Se2<Stationary, Object>>, Vec<Se2<Stationary, Robot>>) =
+            seq.poses_from(&origin)
+                .map(|(o, r)| (o.retag(), r.retag()))
+                .unzip();
+        let object_sweep = subdivide(&object_path, object.radius, config.collision_step_m);
+        let robot_sweep = subdivide(&robot_path, robot.radius, config.collision_step_m);
+        let mut bx = [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY];
+        let mut cover = |p: &exp_core::na::Vector2<f64>, r: f64| {
+            bx[0] = bx[0].min(p.x - r);
+            bx[1] = bx[1].max(p.x + r);
+            bx[2] = bx[2].min(p.y - r);
+            bx[3] = bx[3].max(p.y + r);
+        };
+        for iso in &object_sweep {
+            cover(&iso.translation.vector, object.radius);
+        }
+        for iso in &robot_sweep {
+            cover(&iso.translation.vector, robot.radius);
+        }
+        // The sigma points of the projected distribution lie within c = sqrt((3 + kappa)
+        // lambda_max) of the mean in position and in angle, whatever the frame, so their
+        // footprints lie within radius + c (1 + radius) of the mean position.
+        let lambda_max = SymmetricEigen::new(*outcome.covariance())
+            .eigenvalues
+            .max()
+            .max(0.0);
+        let c = ((3.0 + config.sigma.kappa) * lambda_max).sqrt();
+        let mean = outcome.mean();
+        cover(
+            &mean.position().coords,
+            object.radius + c * (1.0 + object.radius) + 1e-9,
+        );
+        Self {
+            id: e.id,
+            mean,
+            outcome,
+            object_path,
+            robot_path,
+            object_sweep,
+            robot_sweep,
+            local_box: bx,
+        }
+    }
+}
+
+/// The poses of a trajectory with intermediate ones inserted (along the SE(2) geodesic) so
+/// that no point within `radius` of the body origin moves more than `step` between two
+/// consecutive poses.
+#[must_use]
+pub fn subdivide<A, B>(path: &[Se2<A, B>], radius: f64, step: f64) -> Vec<Isometry2<f64>> {
+    let mut out = Vec::with_capacity(path.len() * 2);
+    let Some(first) = path.first() else {
+        return out;
+    };
+    out.push(*first.isometry());
+    for w in path.windows(2) {
+        let n = motion_bound(&w[0], &w[1], radius) / step;
+        let n = (n.ceil() as usize).max(1);
+        for k in 1..=n {
+            out.push(*w[0].interpolate(&w[1], k as f64 / n as f64).isometry());
+        }
+    }
+    out
+}
+
+/// An upper bound on how far any point within `radius` of the body origin moves between
+/// two poses along the SE(2) geodesic: the arc length of the origin's path plus
+/// `radius * |dtheta|`. For the geodesic (a circular arc) the origin's arc is at most
+/// `chord * (dtheta / 2) / sin(dtheta / 2)`.
+#[must_use]
+pub fn motion_bound<A, B>(a: &Se2<A, B>, b: &Se2<A, B>, radius: f64) -> f64 {
+    let chord = a.distance(b);
+    let dtheta = a.angle_to(b);
+    let half = dtheta / 2.0;
+    let arc = if half > 1e-9 {
+        chord * half / half.sin()
+    } else {
+        chord
+    };
+    arc + radius * dtheta
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct Counters {
+    full_checks: u64,
+    broad_phase_clear: u64,
+    shape_checks: u64,
+    transit_rejections: u64,
+    transit_searches: u64,
+    transit_time: Duration,
+}
+
+/// The goal region: within `tol_m` and `tol_rad` of the goal pose. Its distance is
+/// `max(dist / tol_m, angle / tol_rad)`, so 1 is the region's edge.
+#[derive(Debug, Clone, Copy)]
+struct PoseGoal {
+    goal: Se2<Global, Object>,
+    tol_m: f64,
+    tol_rad: f64,
+}
+
+impl GoalRegion<Se2<Global, Object>> for PoseGoal {
+    fn is_satisfied(&self, s: &Se2<Global, Object>) -> bool {
+        s.distance(&self.goal) <= self.tol_m && s.angle_to(&self.goal) <= self.tol_rad
+    }
+    fn distance(&self, s: &Se2<Global, Object>) -> f64 {
+        (s.distance(&self.goal) / self.tol_m).max(s.angle_to(&self.goal) / self.tol_rad)
+    }
+    fn sample_goal(&self, _: &mut DetRng) -> Se2<Global, Object> {
+        self.goal
+    }
+}
+
+/// Exp-RRT's extender (see the [module docs](self)).
+struct PushExtender<'p> {
+    planner: &'p ExpRrtPlanner,
+    robot_start: Option<Se2<Global, Robot>>,
+    /// One bit per (node, primitive) pair already tried.
+    tried: Vec<u64>,
+    words: usize,
+    untried: u64,
+    sims: Vec<f64>,
+    counters: Counters,
+}
+
+impl Extender<Se2<Global, Object>> for PushExtender<'_> {
+    type Payload = PushEdge;
+
+    fn extend(
+        &mut self,
+        from: NodeRef<'_, Se2<Global, Object>, PushEdge>,
+        toward: &Se2<Global, Object>,
+        rng: &mut DetRng,
+    ) -> Option<(Se2<Global, Object>, PushEdge)> {
+        let planner = self.planner;
+        let n = planner.primitives.len();
+        let base = from.id.index() * self.words;
+        if self.tried.len() < base + self.words {
+            self.tried.resize(base + self.words, 0);
+        }
+        let g_s: Se2<Global, Stationary> = from.state.retag();
+        let (tx, ty, tt) = (toward.x(), toward.y(), toward.theta());
+        let (c, s) = (g_s.isometry().rotation.re, g_s.isometry().rotation.im);
+        let (ox, oy, ot) = (g_s.x(), g_s.y(), g_s.theta());
+        for (sim, p) in self.sims.iter_mut().zip(&planner.primitives) {
+            let m = p.mean.isometry();
+            let (mx, my) = (m.translation.x, m.translation.y);
+            let (px, py) = (ox + c * mx - s * my, oy + s * mx + c * my);
+            let pt = ot + p.mean.theta();
+            *sim = similarity_raw(px, py, pt, tx, ty, tt, planner.d_max);
+        }
+        let robot_before = from.incoming.map(|e| e.robot_end).or(self.robot_start);
+        loop {
+            // The most similar untried candidate (ties to the lower index).
+            let mut pick: Option<usize> = None;
+            for i in 0..n {
+                if self.tried[base + i / 64] & (1 << (i % 64)) != 0 {
+                    continue;
+                }
+                if pick.is_none_or(|j| self.sims[i] > self.sims[j]) {
+                    pick = Some(i);
+                }
+            }
+            let i = pick?;
+            self.tried[base + i / 64] |= 1 << (i % 64);
+            self.untried -= 1;
+            if !planner.push_free(i, &g_s, &mut self.counters) {
+                continue;
+            }
+            let prim = &planner.primitives[i];
+            let robot_first = g_s * prim.robot_path[0];
+            let transit = match robot_before {
+                Some(from_robot) if planner.config.transits => {
+                    match planner.transit_points(
+                        &from_robot,
+                        &robot_first,
+                        from.state,
+                        planner.config.transit.search_max_nodes,
+                        rng,
+                        &mut self.counters,
+                    ) {
+                        Some(t) => t,
+                        None => {
+                            self.counters.transit_rejections += 1;
+                            continue;
+                        }
+                    }
+                }
+                _ => Vec::new(),
+            };
+            let robot_end = g_s * prim.robot_path[prim.robot_path.len() - 1];
+            self.untried += n as u64;
+            return Some((
+                g_s * prim.mean,
+                PushEdge {
+                    experience: prim.id,
+                    primitive: i,
+                    robot_end,
+                    transit,
+                },
+            ));
+        }
+    }
+
+    fn is_exhausted(&self) -> bool {
+        self.untried == 0
+    }
+}
+
+/// Compile-time check that the planner can be shared between threads.
+const _: fn() = || {
+    fn sync<T: Sync + Send>() {}
+    sync::<ExpRrtPlanner>();
+};

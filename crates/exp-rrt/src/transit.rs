@@ -1,0 +1,379 @@
+//! Robot transits: straight-line holonomic motion of a disc robot among the map's obstacles
+//! and the object, planned with the generic [`Rrt`] and the [`StraightLine`] extender, then
+//! shortened by [`shortcut`].
+//!
+//! The robot is modelled by the disc of its footprint's bounding radius (exact for a round
+//! robot, conservative otherwise), so a straight segment is a capsule and is checked exactly,
+//! in one parry2d test per nearby obstacle: no spacing to choose. Between two pushes the robot
+//! starts and ends in contact with the object (it has just pushed it, and it will push it
+//! next), so the object is checked with an allowed penetration: the larger of
+//! [`TransitConfig::contact_tolerance_m`] and the penetration at either end (see
+//! [`DiscSpace::for_transit`]).
+//!
+//! ```
+//! use exp_core::na::Point2;
+//! use exp_core::rng::rng_from_seed;
+//! use exp_core::Map;
+//! use exp_rrt::collision::MapChecker;
+//! use exp_rrt::transit::{plan_disc_path, DiscSpace, TransitConfig};
+//!
+//! // A wall across the middle with a gap at the top.
+//! let map = Map::from_toml_str(r#"
+//! name = "wall"
+//! [bounds]
+//! min = [0.0, 0.0]
+//! max = [10.0, 10.0]
+//! [[obstacles]]
+//! kind = "box"
+//! center = [5.0, 4.0]
+//! size = [0.2, 8.0]
+//! "#)?;
+//! let checker = MapChecker::new(&map);
+//! let space = DiscSpace::new(&checker, 0.25, None);
+//! let (a, b) = (Point2::new(2.0, 2.0), Point2::new(8.0, 2.0));
+//! let path = plan_disc_path(&space, a, b, &TransitConfig::default(), &mut rng_from_seed(3))
+//!     .expect("around the top of the wall");
+//! assert_eq!((path[0], *path.last().unwrap()), (a, b));
+//! assert!(path.windows(2).all(|w| space.segment_free(&w[0], &w[1])));
+//! # Ok::<(), exp_core::Error>(())
+//! ```
+
+use exp_core::na::{Isometry2, Point2};
+use exp_core::parry2d::shape::{Ball, Shape, SharedShape};
+use exp_core::rng::DetRng;
+use exp_core::{Global, Robot, Se2, wrap_angle};
+use rand::RngExt as _;
+
+use crate::collision::{MapChecker, segment_penetration};
+use crate::rrt::{
+    Extender, IterationLimit, LinearScan, NodeLimit, NodeRef, Rrt, StateValidity, ToleranceGoal,
+    shortcut,
+};
+
+/// Settings of the transit planner.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TransitConfig {
+    /// Largest tree for one transit planned on request ([`crate::ExpRrtPlanner::plan_transit`])
+    /// (default 1500).
+    pub max_nodes: usize,
+    /// Largest tree for a transit checked during the Exp-RRT search, where a failed transit
+    /// only rejects one candidate push (default 60; the straight segment and one-waypoint
+    /// detours around the object are tried first).
+    pub search_max_nodes: usize,
+    /// Probability of sampling the transit's goal (default 0.2).
+    pub goal_bias: f64,
+    /// Longest straight edge the extender adds, metres (default 3.0).
+    pub range_m: f64,
+    /// How far the robot's disc may overlap the object anywhere along a transit, metres
+    /// (default 0.02): pushing is contact, and footprints are approximations.
+    pub contact_tolerance_m: f64,
+}
+
+impl Default for TransitConfig {
+    fn default() -> Self {
+        Self {
+            max_nodes: 1500,
+            search_max_nodes: 60,
+            goal_bias: 0.2,
+            range_m: 3.0,
+            contact_tolerance_m: 0.02,
+        }
+    }
+}
+
+/// The object as an obstacle for the robot, with the penetration allowed into it.
+#[derive(Clone)]
+pub struct ObjectObstacle<'a> {
+    /// The object's shape in its body frame.
+    pub shape: &'a SharedShape,
+    /// Where it stands.
+    pub iso: Isometry2<f64>,
+    /// The deepest overlap accepted, metres.
+    pub allowed_penetration_m: f64,
+    /// A radius around the object's origin that holds the whole shape.
+    pub reach: f64,
+}
+
+impl std::fmt::Debug for ObjectObstacle<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ObjectObstacle")
+            .field("iso", &self.iso)
+            .field("allowed_penetration_m", &self.allowed_penetration_m)
+            .finish_non_exhaustive()
+    }
+}
+
+/// The robot's free space: a disc among the map's obstacles and, optionally, the object.
+#[derive(Debug, Clone)]
+pub struct DiscSpace<'a> {
+    checker: &'a MapChecker,
+    radius: f64,
+    object: Option<ObjectObstacle<'a>>,
+}
+
+impl<'a> DiscSpace<'a> {
+    /// A disc of `radius` among `checker`'s obstacles and, if given, the object.
+    #[must_use]
+    pub fn new(checker: &'a MapChecker, radius: f64, object: Option<ObjectObstacle<'a>>) -> Self {
+        Self {
+            checker,
+            radius,
+            object,
+        }
+    }
+
+    /// The space for a transit from `from` to `to` around the object at `object_iso`: the
+    /// allowed penetration into the object is the largest of `tolerance_m` and the
+    /// penetration of the disc at either end, so a transit may start and end touching the
+    /// object but never cut deeper into it than its ends do.
+    #[must_use]
+    pub fn for_transit(
+        checker: &'a MapChecker,
+        radius: f64,
+        object_shape: &'a SharedShape,
+        object_iso: Isometry2<f64>,
+        tolerance_m: f64,
+        from: &Point2<f64>,
+        to: &Point2<f64>,
+    ) -> Self {
+        let allowed = transit_allowed_penetration(
+            radius,
+            object_shape.as_ref(),
+            &object_iso,
+            tolerance_m,
+            from,
+            to,
+        );
+        Self::new(
+            checker,
+            radius,
+            Some(ObjectObstacle {
+                shape: object_shape,
+                iso: object_iso,
+                allowed_penetration_m: allowed,
+                reach: object_shape.compute_local_aabb().mins.coords.norm().max(
+                    object_shape.compute_local_aabb().maxs.coords.norm(),
+                ) + object_shape.compute_local_aabb().extents().norm(),
+            }),
+        )
+    }
+
+    /// The disc's radius.
+    #[must_use]
+    pub fn radius(&self) -> f64 {
+        self.radius
+    }
+
+    /// Whether the disc can move straight from `a` to `b`.
+    #[must_use]
+    pub fn segment_free(&self, a: &Point2<f64>, b: &Point2<f64>) -> bool {
+        if self.checker.segment_collides(a, b, self.radius) {
+            return false;
+        }
+        self.object.as_ref().is_none_or(|o| {
+            // Cheap pre-test: a segment farther from the object's centre than the sum of
+            // the radii cannot touch it.
+            let c = Point2::from(o.iso.translation.vector);
+            let ab = b - a;
+            let t = if ab.norm_squared() > 0.0 {
+                ((c - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            if (a + ab * t - c).norm() > o.reach + self.radius {
+                return true;
+            }
+            segment_penetration(a, b, self.radius, o.shape.as_ref(), &o.iso)
+                <= o.allowed_penetration_m
+        })
+    }
+
+    /// Whether the disc may stand at `p`.
+    #[must_use]
+    pub fn point_free(&self, p: &Point2<f64>) -> bool {
+        self.segment_free(p, p)
+    }
+}
+
+/// The allowed penetration rule of [`DiscSpace::for_transit`] (also used by
+/// [`crate::verify`]): `max(tolerance, depth at from, depth at to) + 1e-9`.
+#[must_use]
+pub fn transit_allowed_penetration(
+    radius: f64,
+    object_shape: &dyn Shape,
+    object_iso: &Isometry2<f64>,
+    tolerance_m: f64,
+    from: &Point2<f64>,
+    to: &Point2<f64>,
+) -> f64 {
+    let depth = |p: &Point2<f64>| {
+        let ball = Ball::new(radius);
+        let iso = Isometry2::translation(p.x, p.y);
+        match exp_core::parry2d::query::contact(&iso, &ball, object_iso, object_shape, 0.0) {
+            Ok(Some(c)) => (-c.dist).max(0.0),
+            _ => 0.0,
+        }
+    };
+    tolerance_m.max(depth(from)).max(depth(to)) + 1e-9
+}
+
+impl StateValidity<Point2<f64>> for DiscSpace<'_> {
+    fn is_valid(&self, p: &Point2<f64>) -> bool {
+        self.point_free(p)
+    }
+}
+
+/// The straight-line extender: from a node toward the sample, at most `range_m`, kept only
+/// if the whole segment is free. Counts the segment checks it makes.
+#[derive(Debug)]
+pub struct StraightLine<'s, 'a> {
+    /// The free space.
+    pub space: &'s DiscSpace<'a>,
+    /// Longest edge, metres.
+    pub range_m: f64,
+    /// Segment checks made so far.
+    pub checks: u64,
+}
+
+impl Extender<Point2<f64>> for StraightLine<'_, '_> {
+    type Payload = ();
+
+    fn extend(
+        &mut self,
+        from: NodeRef<'_, Point2<f64>, ()>,
+        toward: &Point2<f64>,
+        _rng: &mut DetRng,
+    ) -> Option<(Point2<f64>, ())> {
+        let d = toward - from.state;
+        let len = d.norm();
+        if len <= 0.0 {
+            return None;
+        }
+        let to = if len <= self.range_m {
+            *toward
+        } else {
+            from.state + d * (self.range_m / len)
+        };
+        self.checks += 1;
+        self.space.segment_free(from.state, &to).then_some((to, ()))
+    }
+}
+
+/// A collision-free polyline for the disc from `from` to `to`, or `None` if none was found
+/// within `config.max_nodes` tree nodes. Tries the straight segment first, then grows an
+/// RRT with the [`StraightLine`] extender and shortcuts its path. Both ends must be free.
+#[must_use]
+pub fn plan_disc_path(
+    space: &DiscSpace<'_>,
+    from: Point2<f64>,
+    to: Point2<f64>,
+    config: &TransitConfig,
+    rng: &mut DetRng,
+) -> Option<Vec<Point2<f64>>> {
+    plan_disc_path_within(space, from, to, config, config.max_nodes, rng)
+}
+
+/// [`plan_disc_path`] with an explicit node budget. Between the straight segment and the
+/// RRT it tries one-waypoint detours around the object (when the space has one), shortest
+/// first: most transits between pushes only need to step round a corner.
+#[must_use]
+pub fn plan_disc_path_within(
+    space: &DiscSpace<'_>,
+    from: Point2<f64>,
+    to: Point2<f64>,
+    config: &TransitConfig,
+    max_nodes: usize,
+    rng: &mut DetRng,
+) -> Option<Vec<Point2<f64>>> {
+    if space.segment_free(&from, &to) {
+        return Some(vec![from, to]);
+    }
+    if !space.point_free(&from) || !space.point_free(&to) {
+        return None;
+    }
+    if let Some(o) = &space.object {
+        let c = Point2::from(o.iso.translation.vector);
+        let reach = o.shape.compute_local_aabb().extents().norm() / 2.0 + space.radius;
+        let mut vias: Vec<(f64, Point2<f64>)> = [0.15, 0.6]
+            .iter()
+            .flat_map(|margin| {
+                (0..12).map(move |k| {
+                    let a = f64::from(k) * std::f64::consts::TAU / 12.0;
+                    c + exp_core::na::Vector2::new(a.cos(), a.sin()) * (reach + margin)
+                })
+            })
+            .map(|v| ((v - from).norm() + (to - v).norm(), v))
+            .collect();
+        vias.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for (_, v) in vias {
+            if space.segment_free(&from, &v) && space.segment_free(&v, &to) {
+                return Some(vec![from, v, to]);
+            }
+        }
+    }
+    if max_nodes <= 1 {
+        return None;
+    }
+    let b = space.checker.bounds();
+    let (lo, hi) = (b.mins, b.maxs);
+    let sampler = |rng: &mut DetRng| {
+        Point2::new(
+            rng.random_range(lo.x..=hi.x),
+            rng.random_range(lo.y..=hi.y),
+        )
+    };
+    let distance = |a: &Point2<f64>, b: &Point2<f64>| (a - b).norm_squared();
+    let mut rrt = Rrt::new(
+        sampler,
+        LinearScan::new(distance),
+        StraightLine {
+            space,
+            range_m: config.range_m,
+            checks: 0,
+        },
+        ToleranceGoal::new(to, 1e-12, distance),
+    )
+    .with_validity(space.clone())
+    .with_goal_bias(config.goal_bias)
+    .with_termination((NodeLimit(max_nodes), IterationLimit(max_nodes as u64 * 4)));
+    let path = rrt.solve(from, rng).path().ok()?;
+    let mut states = path.states;
+    if let Some(last) = states.last_mut() {
+        *last = to;
+    }
+    Some(shortcut(&states, |a, b| space.segment_free(a, b)))
+}
+
+/// Robot poses along a polyline: positions from `points`, the heading turning from
+/// `from.theta()` to `to.theta()` (the short way) in proportion to the distance travelled.
+/// The first and last poses are `from` and `to` exactly.
+#[must_use]
+pub fn polyline_poses(
+    points: &[Point2<f64>],
+    from: &Se2<Global, Robot>,
+    to: &Se2<Global, Robot>,
+) -> Vec<Se2<Global, Robot>> {
+    let n = points.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let lengths: Vec<f64> = points.windows(2).map(|w| (w[1] - w[0]).norm()).collect();
+    let total: f64 = lengths.iter().sum();
+    let turn = wrap_angle(to.theta() - from.theta());
+    let mut travelled = 0.0;
+    let mut out = Vec::with_capacity(n);
+    for (i, p) in points.iter().enumerate() {
+        if i == 0 {
+            out.push(*from);
+            continue;
+        }
+        if i == n - 1 {
+            out.push(*to);
+            continue;
+        }
+        travelled += lengths[i - 1];
+        let f = if total > 0.0 { travelled / total } else { 0.0 };
+        out.push(Se2::new_unchecked(p.x, p.y, from.theta() + turn * f));
+    }
+    out
+}

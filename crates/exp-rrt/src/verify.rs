@@ -1,0 +1,319 @@
+//! Independent re-checking of plans, with the brute-force reference [`Map::collides_shape`]
+//! and its own trajectory subdivision rather than the planner's accelerated checker.
+//!
+//! Tests use it to confirm that what the planner returns is collision-free; execution can
+//! use it to re-check the rest of a plan. It is deliberately simple and slow.
+
+use std::f64::consts::FRAC_PI_2;
+
+use exp_core::na::{Isometry2, Point2};
+use exp_core::parry2d::shape::{Ball, SharedShape};
+use exp_core::{Global, Library, Map, Object, Robot, Se2, SigmaParams};
+
+use crate::planner::{ExpRrtConfig, Plan, PlanStep};
+use crate::transit::transit_allowed_penetration;
+
+/// What the re-check uses.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VerifyConfig {
+    /// Largest motion of any footprint point between two checked poses, metres.
+    pub step_m: f64,
+    /// Sigma point spread.
+    pub sigma: SigmaParams,
+    /// Check the sigma points (else the mean only).
+    pub check_sigma_points: bool,
+    /// Transit contact tolerance, metres.
+    pub contact_tolerance_m: f64,
+    /// Goal tolerances: metres and radians.
+    pub goal_tolerance: (f64, f64),
+}
+
+impl From<&ExpRrtConfig> for VerifyConfig {
+    fn from(c: &ExpRrtConfig) -> Self {
+        Self {
+            step_m: c.collision_step_m,
+            sigma: c.sigma,
+            check_sigma_points: c.check_sigma_points,
+            contact_tolerance_m: c.transit.contact_tolerance_m,
+            goal_tolerance: (c.goal_tolerance_m, c.goal_tolerance_rad),
+        }
+    }
+}
+
+/// A problem found in a plan.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum Violation {
+    /// The step names an experience the library does not have.
+    #[error("step {step}: experience {experience} is not in the library")]
+    UnknownExperience {
+        /// Step index.
+        step: usize,
+        /// The experience id.
+        experience: u32,
+    },
+    /// The step's trajectories or expected distribution are not its experience replayed
+    /// from its start pose.
+    #[error("step {step}: {what} does not match the experience replayed from the step's start")]
+    NotTheReplay {
+        /// Step index.
+        step: usize,
+        /// Which part.
+        what: &'static str,
+    },
+    /// A step does not start where the previous one is expected to end.
+    #[error("step {step} does not start at the previous step's expected final pose")]
+    Discontinuous {
+        /// Step index.
+        step: usize,
+    },
+    /// The object at a sigma point collides.
+    #[error("step {step}: the object at sigma point {point} collides")]
+    SigmaPoint {
+        /// Step index.
+        step: usize,
+        /// Sigma point index (0 is the mean).
+        point: usize,
+    },
+    /// A footprint collides along the push.
+    #[error("step {step}: the {who} collides along the push near sample {sample}")]
+    Sweep {
+        /// Step index.
+        step: usize,
+        /// `object` or `robot`.
+        who: &'static str,
+        /// The sequence sample the colliding pose follows.
+        sample: usize,
+    },
+    /// The transit collides with an obstacle or cuts into the object.
+    #[error("step {step}: transit segment {segment} {what}")]
+    Transit {
+        /// Step index.
+        step: usize,
+        /// Segment index.
+        segment: usize,
+        /// What it hits.
+        what: &'static str,
+    },
+    /// The transit does not connect where the robot is to where the push starts.
+    #[error("step {step}: the transit does not lead from the robot's pose to the push start")]
+    TransitEnds {
+        /// Step index.
+        step: usize,
+    },
+    /// The plan does not end in the goal region.
+    #[error("the plan ends {distance_m:.3} m and {angle_rad:.3} rad from the goal")]
+    GoalMissed {
+        /// Distance to the goal, metres.
+        distance_m: f64,
+        /// Orientation difference, radians.
+        angle_rad: f64,
+    },
+}
+
+/// Re-checks a whole plan: continuity from `object_start`, every step as [`check_step`]
+/// (transits included when `check_transits`), and the goal.
+#[must_use]
+#[allow(clippy::too_many_arguments)]
+pub fn check_plan(
+    map: &Map,
+    library: &Library,
+    plan: &Plan,
+    object_start: &Se2<Global, Object>,
+    robot_start: Option<Se2<Global, Robot>>,
+    goal: &Se2<Global, Object>,
+    check_transits: bool,
+    config: &VerifyConfig,
+) -> Vec<Violation> {
+    let mut out = Vec::new();
+    let mut at = *object_start;
+    let mut robot = robot_start;
+    for (k, step) in plan.steps.iter().enumerate() {
+        if step.object_start.distance(&at) > 1e-9 || step.object_start.angle_to(&at) > 1e-9 {
+            out.push(Violation::Discontinuous { step: k });
+        }
+        let previous_robot = if check_transits { robot } else { None };
+        out.extend(check_step(map, library, k, step, previous_robot, config));
+        at = step.expected.mean();
+        robot = step.robot_path.last().copied();
+    }
+    let (d, a) = (at.distance(goal), at.angle_to(goal));
+    if d > config.goal_tolerance.0 || a > config.goal_tolerance.1 {
+        out.push(Violation::GoalMissed {
+            distance_m: d,
+            angle_rad: a,
+        });
+    }
+    out
+}
+
+/// Re-checks one step (index `k`, for the messages): it is its experience replayed from its
+/// start; the object at the sigma points of `expected` and both footprints along the push
+/// are collision-free; and, when `previous_robot` is given, the transit leads from there to
+/// the push start without touching obstacles or cutting into the object.
+#[must_use]
+pub fn check_step(
+    map: &Map,
+    library: &Library,
+    k: usize,
+    step: &PlanStep,
+    previous_robot: Option<Se2<Global, Robot>>,
+    config: &VerifyConfig,
+) -> Vec<Violation> {
+    let mut out = Vec::new();
+    let Some(e) = library.get(step.experience) else {
+        return vec![Violation::UnknownExperience {
+            step: k,
+            experience: step.experience,
+        }];
+    };
+    let replay = e.sequence.replay(&step.object_start);
+    let same_path = |a: &[Se2<Global, Object>], b: &[Se2<Global, Object>]| {
+        a.len() == b.len()
+            && a.iter()
+                .zip(b)
+                .all(|(p, q)| p.distance(q) < 1e-9 && p.angle_to(q) < 1e-9)
+    };
+    if !same_path(&replay.object_trajectory, &step.object_path) {
+        out.push(Violation::NotTheReplay {
+            step: k,
+            what: "the object path",
+        });
+    }
+    let same_robot = replay.robot_trajectory.len() == step.robot_path.len()
+        && replay
+            .robot_trajectory
+            .iter()
+            .zip(&step.robot_path)
+            .all(|(p, q)| p.distance(q) < 1e-9 && p.angle_to(q) < 1e-9);
+    if !same_robot {
+        out.push(Violation::NotTheReplay {
+            step: k,
+            what: "the robot path",
+        });
+    }
+    let expected = e
+        .outcome_gaussian()
+        .transformed(&step.object_start.retag::<Global, exp_core::Stationary>());
+    if expected.mean().distance(&step.expected.mean()) > 1e-9
+        || (expected.covariance() - step.expected.covariance()).abs().max() > 1e-12
+    {
+        out.push(Violation::NotTheReplay {
+            step: k,
+            what: "the expected distribution",
+        });
+    }
+
+    let object = library.object_footprint.shape();
+    let robot = library.robot_footprint.shape();
+    let r_object = library.object_footprint.bounding_radius();
+    let r_robot = library.robot_footprint.bounding_radius();
+    let points = step.expected.sigma_points(config.sigma);
+    let n_points = if config.check_sigma_points { 7 } else { 1 };
+    for (i, sp) in points.iter().take(n_points).enumerate() {
+        if map.collides_shape(&object, sp.pose.isometry()) {
+            out.push(Violation::SigmaPoint { step: k, point: i });
+        }
+    }
+    if let Some(sample) = first_collision(map, &object, r_object, &step.object_path, config.step_m)
+    {
+        out.push(Violation::Sweep {
+            step: k,
+            who: "object",
+            sample,
+        });
+    }
+    if let Some(sample) = first_collision(map, &robot, r_robot, &step.robot_path, config.step_m) {
+        out.push(Violation::Sweep {
+            step: k,
+            who: "robot",
+            sample,
+        });
+    }
+
+    if let Some(from) = previous_robot {
+        let (Some(first), Some(last), Some(push_start)) =
+            (step.transit.first(), step.transit.last(), step.robot_path.first())
+        else {
+            out.push(Violation::TransitEnds { step: k });
+            return out;
+        };
+        if first.distance(&from) > 1e-9 || last.distance(push_start) > 1e-9 {
+            out.push(Violation::TransitEnds { step: k });
+        }
+        let pts: Vec<Point2<f64>> = step.transit.iter().map(Se2::position).collect();
+        let allowed = transit_allowed_penetration(
+            r_robot,
+            object.as_ref(),
+            step.object_start.isometry(),
+            config.contact_tolerance_m,
+            &pts[0],
+            &pts[pts.len() - 1],
+        );
+        let disc = SharedShape::ball(r_robot);
+        for (s, w) in pts.windows(2).enumerate() {
+            let n = (((w[1] - w[0]).norm() / config.step_m).ceil() as usize).max(1);
+            for j in 0..=n {
+                let p = w[0] + (w[1] - w[0]) * (j as f64 / n as f64);
+                let iso = Isometry2::translation(p.x, p.y);
+                if map.collides_shape(&disc, &iso) {
+                    out.push(Violation::Transit {
+                        step: k,
+                        segment: s,
+                        what: "hits an obstacle",
+                    });
+                    break;
+                }
+                let depth = match exp_core::parry2d::query::contact(
+                    &iso,
+                    &Ball::new(r_robot),
+                    step.object_start.isometry(),
+                    object.as_ref(),
+                    0.0,
+                ) {
+                    Ok(Some(c)) => (-c.dist).max(0.0),
+                    Ok(None) => 0.0,
+                    Err(_) => f64::INFINITY,
+                };
+                if depth > allowed {
+                    out.push(Violation::Transit {
+                        step: k,
+                        segment: s,
+                        what: "cuts into the object",
+                    });
+                    break;
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The index of the first sample after which the footprint collides, checking poses
+/// interpolated so that no footprint point moves more than `step_m` between checks. The
+/// bound used here is the crude `chord * pi / 2 + radius * dtheta`, independent of the
+/// planner's.
+fn first_collision<B>(
+    map: &Map,
+    shape: &SharedShape,
+    radius: f64,
+    path: &[Se2<Global, B>],
+    step_m: f64,
+) -> Option<usize> {
+    if let Some(p) = path.first()
+        && map.collides_shape(shape, p.isometry())
+    {
+        return Some(0);
+    }
+    for (i, w) in path.windows(2).enumerate() {
+        let bound = w[0].distance(&w[1]) * FRAC_PI_2 + radius * w[0].angle_to(&w[1]);
+        let n = ((bound / step_m).ceil() as usize).max(1);
+        for j in 1..=n {
+            let p = w[0].interpolate(&w[1], j as f64 / n as f64);
+            if map.collides_shape(shape, p.isometry()) {
+                return Some(i);
+            }
+        }
+    }
+    None
+}

@@ -1,0 +1,279 @@
+//! Exp-RRT end to end on a small map, re-checked independently.
+
+use std::f64::consts::PI;
+
+use exp_core::na::Matrix3;
+use exp_core::rng::rng_from_seed;
+use exp_core::{Global, Map, Object, Robot, Se2, Welford};
+use exp_rrt::verify::{VerifyConfig, check_plan};
+use exp_rrt::{
+    ExpRrtConfig, ExpRrtPlanner, PlanError, PoseProblem, PoseRole, SearchFailure, VarianceFilter,
+};
+
+use crate::common::{library, small_map};
+
+fn pose<B>(x: f64, y: f64, t: f64) -> Se2<Global, B> {
+    Se2::new(x, y, t).unwrap()
+}
+
+#[test]
+fn plans_on_a_small_map_and_every_step_rechecks_clean() {
+    let map = small_map();
+    let lib = library();
+    let config = ExpRrtConfig::default();
+    let planner = ExpRrtPlanner::new(&lib, &map, config).unwrap();
+    let start: Se2<Global, Object> = pose(1.5, 1.5, 0.0);
+    let goal: Se2<Global, Object> = pose(6.5, 1.5, PI / 2.0);
+    let robot: Se2<Global, Robot> = pose(0.5, 0.5, 0.0);
+    for seed in 0..4 {
+        let plan = planner
+            .plan(start, Some(robot), goal, &mut rng_from_seed(seed))
+            .unwrap();
+        assert!(!plan.steps.is_empty());
+        // The wall forces the object over the top: some step is above y = 4.
+        assert!(plan.steps.iter().any(|s| s.object_start.y() > 4.0));
+        let violations = check_plan(
+            &map,
+            &lib,
+            &plan,
+            &start,
+            Some(robot),
+            &goal,
+            true,
+            &VerifyConfig::from(&config),
+        );
+        assert!(violations.is_empty(), "seed {seed}: {violations:?}");
+        // Every step has a transit (the robot start was given).
+        assert!(plan.steps.iter().all(|s| s.transit.len() >= 2));
+        assert!(plan.stats.nodes >= plan.steps.len() + 1);
+        assert!(plan.stats.collision_checks >= plan.steps.len() as u64);
+    }
+}
+
+#[test]
+fn the_recheck_catches_a_corrupted_plan() {
+    let map = small_map();
+    let lib = library();
+    let config = ExpRrtConfig::default();
+    let planner = ExpRrtPlanner::new(&lib, &map, config).unwrap();
+    let start = pose(1.5, 1.5, 0.0);
+    let goal = pose(6.5, 1.5, 0.0);
+    let mut plan = planner.plan(start, None, goal, &mut rng_from_seed(3)).unwrap();
+    // Shift one step's trajectories onto the wall: the re-check must object.
+    let shift = |p: Se2<Global, Object>| Se2::new_unchecked(4.0, 1.0, p.theta());
+    plan.steps[0].object_path = plan.steps[0].object_path.iter().map(|p| shift(*p)).collect();
+    let v = check_plan(&map, &lib, &plan, &start, None, &goal, false, &VerifyConfig::from(&config));
+    assert!(!v.is_empty());
+}
+
+#[test]
+fn an_unreachable_goal_hits_the_node_limit() {
+    // The goal sits inside a closed ring of walls.
+    let map = Map::from_toml_str(
+        r#"
+name = "ring"
+[bounds]
+min = [0.0, 0.0]
+max = [10.0, 10.0]
+[[obstacles]]
+kind = "box"
+center = [7.5, 6.0]
+size = [3.2, 0.2]
+[[obstacles]]
+kind = "box"
+center = [7.5, 9.0]
+size = [3.2, 0.2]
+[[obstacles]]
+kind = "box"
+center = [6.0, 7.5]
+size = [0.2, 3.2]
+[[obstacles]]
+kind = "box"
+center = [9.0, 7.5]
+size = [0.2, 3.2]
+"#,
+    )
+    .unwrap();
+    let lib = library();
+    let config = ExpRrtConfig {
+        max_nodes: 400,
+        ..ExpRrtConfig::default()
+    };
+    let planner = ExpRrtPlanner::new(&lib, &map, config).unwrap();
+    let err = planner
+        .plan(pose(2.0, 2.0, 0.0), None, pose(7.5, 7.5, 0.0), &mut rng_from_seed(1))
+        .unwrap_err();
+    let PlanError::NotFound { failure, nodes, best } = err else {
+        panic!("expected NotFound, got {err:?}");
+    };
+    assert_eq!(failure, SearchFailure::NodeLimit { nodes: 400 });
+    assert_eq!(nodes, 400);
+    assert!(best.unwrap().distance_m > 1.0);
+}
+
+#[test]
+fn a_trapped_start_exhausts_the_tree_without_hanging() {
+    // The object fits in a closed 0.9 m box, the robot does not: no push is ever free.
+    let map = Map::from_toml_str(
+        r#"
+name = "cage"
+[bounds]
+min = [0.0, 0.0]
+max = [10.0, 10.0]
+[[obstacles]]
+kind = "box"
+center = [4.45, 5.0]
+size = [0.2, 1.3]
+[[obstacles]]
+kind = "box"
+center = [5.55, 5.0]
+size = [0.2, 1.3]
+[[obstacles]]
+kind = "box"
+center = [5.0, 4.45]
+size = [1.3, 0.2]
+[[obstacles]]
+kind = "box"
+center = [5.0, 5.55]
+size = [1.3, 0.2]
+"#,
+    )
+    .unwrap();
+    let lib = library();
+    let planner = ExpRrtPlanner::new(&lib, &map, ExpRrtConfig::default()).unwrap();
+    let report = planner.plan_detailed(pose(5.0, 5.0, 0.0), None, pose(8.0, 8.0, 0.0), &mut rng_from_seed(1));
+    let err = report.result.unwrap_err();
+    assert_eq!(err.search_failure(), Some(SearchFailure::Exhausted { nodes: 1 }));
+    assert_eq!(report.stats.collision_checks, lib.experiences.len() as u64);
+}
+
+#[test]
+fn invalid_poses_are_named_errors_not_searches() {
+    let map = small_map();
+    let planner = ExpRrtPlanner::new(&library(), &map, ExpRrtConfig::default()).unwrap();
+    let mut rng = rng_from_seed(0);
+    let free = pose(1.5, 1.5, 0.0);
+    let in_wall = pose(4.0, 1.0, 0.0);
+    let outside = pose(9.0, 1.0, 0.0);
+    let err = planner.plan(in_wall, None, free, &mut rng).unwrap_err();
+    assert!(matches!(
+        err,
+        PlanError::InvalidPose { role: PoseRole::ObjectStart, problem: PoseProblem::Collides, .. }
+    ));
+    let err = planner.plan(free, None, outside, &mut rng).unwrap_err();
+    assert!(matches!(
+        err,
+        PlanError::InvalidPose { role: PoseRole::ObjectGoal, problem: PoseProblem::OutsideBounds, .. }
+    ));
+    assert!(err.to_string().contains("object goal"), "{err}");
+    let err = planner
+        .plan(free, Some(pose(1.5, 1.5, 0.0)), pose(6.5, 1.5, 0.0), &mut rng)
+        .unwrap_err();
+    assert!(matches!(
+        err,
+        PlanError::InvalidPose { role: PoseRole::RobotStart, problem: PoseProblem::OverlapsObject, .. }
+    ));
+}
+
+#[test]
+fn same_seed_same_plan_and_tree() {
+    let map = small_map();
+    let planner = ExpRrtPlanner::new(&library(), &map, ExpRrtConfig::default()).unwrap();
+    let run = |seed| {
+        let r = planner.plan_detailed(
+            pose(1.5, 1.5, 0.0),
+            Some(pose(0.5, 0.5, 0.0)),
+            pose(6.5, 1.5, 0.0),
+            &mut rng_from_seed(seed),
+        );
+        (r.result.unwrap().steps, r.tree)
+    };
+    let (a, ta) = run(11);
+    let (b, tb) = run(11);
+    assert_eq!(a, b);
+    assert_eq!(ta, tb);
+    let (_, tc) = run(12);
+    assert_ne!(ta, tc);
+    // The export: parents precede children and every non-root node names an experience.
+    for (i, p) in ta.parents.iter().enumerate().skip(1) {
+        assert!((p.unwrap() as usize) < i);
+        assert!(ta.payload_ids[i].is_some());
+    }
+}
+
+#[test]
+fn high_variance_experiences_are_left_out() {
+    let mut lib = library();
+    let noisy = lib.experiences.len() as u32;
+    let mut e = lib.experiences[0].clone();
+    e.id = noisy;
+    let mean = e.sequence.final_object_in_stationary().to_vector();
+    e.outcome = Welford::from_parts(10, mean, Matrix3::identity() * 0.09 * 9.0).unwrap();
+    lib.experiences.push(e);
+    let map = small_map();
+    let planner = ExpRrtPlanner::new(&lib, &map, ExpRrtConfig::default()).unwrap();
+    assert_eq!(planner.filtered_out(), &[noisy]);
+    assert!(!planner.usable_experiences().contains(&noisy));
+    let keep_all = ExpRrtConfig {
+        variance_filter: None,
+        ..ExpRrtConfig::default()
+    };
+    let planner = ExpRrtPlanner::new(&lib, &map, keep_all).unwrap();
+    assert!(planner.filtered_out().is_empty());
+    // Filtering everything is an error.
+    let strict = ExpRrtConfig {
+        variance_filter: Some(VarianceFilter {
+            max_position_std_m: 1e-6,
+            max_theta_std_rad: 1e-6,
+        }),
+        ..ExpRrtConfig::default()
+    };
+    assert!(ExpRrtPlanner::new(&lib, &map, strict).is_err());
+}
+
+#[test]
+fn bad_configuration_is_rejected() {
+    let bad = ExpRrtConfig {
+        goal_bias: 1.5,
+        ..ExpRrtConfig::default()
+    };
+    let err = ExpRrtPlanner::new(&library(), &small_map(), bad).unwrap_err();
+    assert!(err.to_string().contains("goal_bias"), "{err}");
+}
+
+#[test]
+fn the_planner_is_shared_across_threads() {
+    let map = small_map();
+    let planner = ExpRrtPlanner::new(&library(), &map, ExpRrtConfig::default()).unwrap();
+    let found: Vec<bool> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..2)
+            .map(|seed| {
+                let planner = &planner;
+                s.spawn(move || {
+                    planner
+                        .plan(pose(1.5, 1.5, 0.0), None, pose(6.5, 1.5, 0.0), &mut rng_from_seed(seed))
+                        .is_ok()
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    assert_eq!(found, vec![true, true]);
+}
+
+#[test]
+fn check_push_and_plan_transit_for_execution() {
+    let map = small_map();
+    let planner = ExpRrtPlanner::new(&library(), &map, ExpRrtConfig::default()).unwrap();
+    let object = pose(1.5, 3.0, 0.0);
+    // Experience 0 is a short straight push: free here, not into the wall.
+    assert_eq!(planner.check_push(0, &object), Some(true));
+    assert_eq!(planner.check_push(0, &pose(3.3, 1.0, 0.0)), Some(false));
+    assert_eq!(planner.check_push(9999, &object), None);
+    // From the object's far side to behind it: the transit goes around the object.
+    let from = pose(2.3, 3.0, PI);
+    let to = pose(0.9, 3.0, 0.0);
+    let path = planner.plan_transit(&from, &to, &object, &mut rng_from_seed(0)).unwrap();
+    assert!(path.len() >= 3, "the straight line cuts through the object");
+    assert_eq!((path[0], *path.last().unwrap()), (from, to));
+}

@@ -1,0 +1,66 @@
+//! Robot transits with the straight-line extender.
+
+use exp_core::na::{Isometry2, Point2};
+use exp_core::parry2d::shape::SharedShape;
+use exp_core::rng::rng_from_seed;
+use exp_rrt::collision::MapChecker;
+use exp_rrt::transit::{DiscSpace, TransitConfig, plan_disc_path, polyline_poses};
+use exp_core::{Global, Robot, Se2};
+
+use crate::common::{shipped_maps, small_map};
+
+#[test]
+fn transits_avoid_obstacles_and_the_object() {
+    let map = small_map();
+    let checker = MapChecker::new(&map);
+    let object = SharedShape::cuboid(0.33, 0.33);
+    let object_iso = Isometry2::translation(2.0, 3.0);
+    let (a, b) = (Point2::new(1.2, 3.0), Point2::new(2.8, 3.0));
+    let space = DiscSpace::for_transit(&checker, 0.25, &object, object_iso, 0.02, &a, &b);
+    assert!(!space.segment_free(&a, &b), "straight through the object");
+    let path = plan_disc_path(&space, a, b, &TransitConfig::default(), &mut rng_from_seed(4)).unwrap();
+    assert!(path.len() >= 3);
+    assert!(path.windows(2).all(|w| space.segment_free(&w[0], &w[1])));
+    // Shortcutting leaves few waypoints.
+    assert!(path.len() <= 6, "{path:?}");
+}
+
+#[test]
+fn transits_through_the_shipped_maps() {
+    use rand::RngExt as _;
+    let mut rng = rng_from_seed(77);
+    for map in shipped_maps() {
+        let checker = MapChecker::new(&map);
+        let space = DiscSpace::new(&checker, 0.25, None);
+        let mut found = 0;
+        let mut tried = 0;
+        while tried < 10 {
+            let mut free = || loop {
+                let p = Point2::new(rng.random_range(0.3..14.7), rng.random_range(0.3..14.7));
+                if space.point_free(&p) {
+                    break p;
+                }
+            };
+            let (a, b) = (free(), free());
+            tried += 1;
+            if let Some(path) = plan_disc_path(&space, a, b, &TransitConfig::default(), &mut rng) {
+                found += 1;
+                assert!(path.windows(2).all(|w| space.segment_free(&w[0], &w[1])));
+            }
+        }
+        // A disc of 0.5 m goes almost anywhere in these maps (a few random points lie in
+        // pockets, and the maze needs long paths for 1500 nodes).
+        assert!(found >= 7, "{}: {found}/10", map.name);
+    }
+}
+
+#[test]
+fn polyline_poses_turn_smoothly_and_keep_the_ends() {
+    let from = Se2::<Global, Robot>::new(0.0, 0.0, 3.0).unwrap();
+    let to = Se2::<Global, Robot>::new(2.0, 0.0, -3.0).unwrap();
+    let pts = [Point2::new(0.0, 0.0), Point2::new(1.0, 0.0), Point2::new(2.0, 0.0)];
+    let poses = polyline_poses(&pts, &from, &to);
+    assert_eq!((poses[0], poses[2]), (from, to));
+    // Halfway round the short way, through pi.
+    assert!((poses[1].theta().abs() - std::f64::consts::PI).abs() < 1e-9);
+}
