@@ -75,6 +75,11 @@ pub fn wrap_angle(theta: f64) -> f64 {
     if !theta.is_finite() {
         return theta;
     }
+    // Exact for angles already in range: `(theta + 2 pi) - 2 pi` below would change the low
+    // bits of negative ones, which made Welford's M2 of near-identical angles negative.
+    if theta > -PI && theta <= PI {
+        return theta;
+    }
     let a = theta.rem_euclid(TAU);
     if a > PI { a - TAU } else { a }
 }

@@ -17,6 +17,9 @@ use crate::frame::{Se2, wrap_angle};
 
 /// Relative tolerance for symmetry and for eigenvalues that count as zero.
 const PSD_TOL: f64 = 1e-9;
+/// Negative eigenvalues smaller in magnitude than this (m^2, rad^2: a nanometre squared)
+/// are rounding noise whatever the matrix's scale.
+const PSD_ABS_FLOOR: f64 = 1e-18;
 
 /// The difference `a - b` of two `(x, y, theta)` vectors with the angle wrapped.
 #[must_use]
@@ -263,7 +266,9 @@ fn check_covariance(p: &Matrix3<f64>) -> Result<()> {
     let min = SymmetricEigen::new((p + p.transpose()) * 0.5)
         .eigenvalues
         .min();
-    if min < -PSD_TOL * scale {
+    // The absolute floor admits the rounding noise of an M2 built from identical
+    // observations (entries ~1e-32, indefinite), which the relative test alone rejects.
+    if min < -PSD_TOL * scale && min < -PSD_ABS_FLOOR {
         return Err(Error::BadCovariance {
             reason: format!("it has a negative eigenvalue {min:e}"),
         });
