@@ -1,4 +1,73 @@
 //! # exp-sim
 //!
-//! A planar caster-dynamics simulator: one implementation of [`exp_core::World`].
-//! Not implemented yet: this crate is a compiling skeleton that issue #3 fills.
+//! A planar caster-dynamics simulator of passive mobile objects (an office chair, a food-tray
+//! cart, a shopping cart, a stool) pushed by an omnidirectional robot: the stand-in world in
+//! which the robot learns its experience library. It implements [`exp_core::World`], so the
+//! robot's behaviours drive it exactly as they would drive a real robot.
+//!
+//! What makes pushes uncertain is what the simulator models: each swivel caster has its angle
+//! as state and follows its mount through the exact tractrix law; wheels resist rolling
+//! (c_rr N) and sideways motion (kingpin friction over the trail, or skid friction for fixed
+//! wheels) through bounded impulses, which gives real stiction; the robot pushes only through
+//! parry2d contacts with a friction cone. Initial caster angles are unknown (uniform from the
+//! seed), friction parameters vary a little per run, observed poses may carry noise. No
+//! physics engine; f64 throughout; the same seed gives a bit-identical run.
+//!
+//! - [`ObjectSpec`]: object files (`fixtures/objects/*.toml`, format in [`spec`]) and the
+//!   built-in objects `chair`, `tray-cart`, `shopping-cart`, `stool`;
+//!   [`ObjectSpec::resolve`] is what `--object` accepts.
+//! - [`SimWorld`]: the world; [`SimConfig`] its parameters (dynamics step, solver, contact,
+//!   noise, friction variation, [`RobotConfig`]).
+//! - [`push`]: the standard straight push of `exp sim push`, and [`push_many`] /
+//!   [`par_map_seeds`] for independent runs in parallel (rayon), deterministic per seed
+//!   whatever the thread count.
+//! - [`bench`]: the benchmark scenario of `exp sim bench`.
+//! - [`caster`]: the exact caster alignment update.
+//!
+//! ```
+//! use exp_core::{Action, Global, Object, Se2, World};
+//! use exp_sim::{ObjectSpec, SimConfig, SimWorld};
+//!
+//! let chair = ObjectSpec::resolve("chair")?;
+//! let mut world = SimWorld::new(&chair, None, SimConfig::default(), 7)?;
+//! world.set_object_pose(&Se2::<Global, Object>::new(0.0, 0.0, 0.0)?)?;
+//! // The robot starts 0.5 m behind the chair, facing it: drive into it for 3 s.
+//! world.command(Action::new(0.3, 0.0, 0.0)?);
+//! for _ in 0..150 {
+//!     world.advance(0.02)?; // the behaviour's timestep; dynamics run at 1 ms
+//! }
+//! let settled = world.run_until_rest(30.0)?;
+//! let obs = world.observe();
+//! assert!(settled && obs.object.x() > 0.2, "the chair was pushed along +x");
+//! assert_eq!(world.collision_count(), 0); // no map, nothing to hit
+//! # Ok::<(), exp_sim::Error>(())
+//! ```
+//!
+//! # Measured figures
+//!
+//! On the project machine (2 cores, shared with other builds, so figures are medians of a
+//! few runs and noisy):
+//!
+//! - Speed, one world (chair + robot in contact + 30 obstacles, 1 ms step), one core:
+//!   `cargo run --release -p exp-cli -- sim bench --object chair --json`
+//!   and `cargo bench -p exp-sim`: see the crate's report (filled in below).
+//! - Spread of a 3 s, 0.3 m/s push through the chair's centre from random caster angles
+//!   (`cargo run --release -p exp-sim --example spread -- --stats 200`): see below.
+//!
+//! MEASURED-FIGURES
+
+pub use exp_core;
+
+pub mod bench;
+pub mod caster;
+mod config;
+mod error;
+pub mod push;
+pub mod spec;
+mod world;
+
+pub use config::{ContactConfig, ObservationNoise, RestThresholds, RobotConfig, SimConfig};
+pub use error::{Error, Result};
+pub use push::{PushOutcome, PushSample, PushSpec, par_map_seeds, push_many, push_once, run_push};
+pub use spec::{ObjectSpec, WheelKind, WheelSpec};
+pub use world::{BodyId, CollisionEvent, ContactReport, ObstacleRef, SimWorld};
