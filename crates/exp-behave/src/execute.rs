@@ -5,7 +5,8 @@
 //! actually is), replay the experience's commands open loop, let the object settle, observe.
 //! If the observed pose is outside the step's expected distribution (squared Mahalanobis
 //! distance beyond a chi-square bound with 3 degrees of freedom), or the next transit is
-//! blocked, re-plan from the observed pose. Stop at success (the paper's criterion: within
+//! blocked, or the next push replayed from where the object really is would not be
+//! collision-free, re-plan from the observed pose. Stop at success (the paper's criterion: within
 //! 0.2 m and pi/9 rad of the goal), or after a bounded number of re-plans or pushes.
 
 use std::time::Instant;
@@ -106,6 +107,9 @@ pub enum ReplanReason {
     TransitBlocked,
     /// The plan ran out of steps without reaching the goal region.
     PlanExhausted,
+    /// The next push, replayed from where the object really is, would not be collision-free
+    /// (sigma points or swept footprints): pushing anyway is unsafe.
+    PushUnsafe,
 }
 
 /// Something that happened during execution, in order.
@@ -114,6 +118,8 @@ pub enum ReplanReason {
 pub enum Event {
     /// A plan was made from `object` ([x, y, yaw]).
     Planned {
+        /// World time, seconds.
+        time_secs: f64,
         /// Object pose the plan starts from.
         object: [f64; 3],
         /// Pushes in the plan.
@@ -123,6 +129,8 @@ pub enum Event {
     },
     /// A push was carried out.
     Pushed {
+        /// World time when the object came to rest, seconds.
+        time_secs: f64,
         /// The experience replayed.
         experience: u32,
         /// Where the object started.
@@ -136,6 +144,8 @@ pub enum Event {
     },
     /// A re-plan was triggered at `object`.
     Replan {
+        /// World time, seconds.
+        time_secs: f64,
         /// Why.
         reason: ReplanReason,
         /// Object pose at that moment.
@@ -250,12 +260,20 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                 });
             };
             let sequence = experience.sequence.clone();
+            // The plan checked this push from the planned pose; the object is where it is.
+            let here = world.observe();
+            if planner.check_push(planned_step.experience, &here.object) != Some(true) {
+                if !note_replan(&mut report, ReplanReason::PushUnsafe, &here, cfg) {
+                    break 'replan;
+                }
+                continue 'replan;
+            }
             let Some((start, after)) = push_once(world, planner, &sequence, cfg, rng, observer)?
             else {
                 if !note_replan(
                     &mut report,
                     ReplanReason::TransitBlocked,
-                    world.observe().object,
+                    &world.observe(),
                     cfg,
                 ) {
                     break 'replan;
@@ -276,6 +294,7 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                 planned_step.expected.with_floor(&floor)?;
             let d2 = expected.mahalanobis_squared(&after.object);
             report.events.push(Event::Pushed {
+                time_secs: after.time_secs,
                 experience: planned_step.experience,
                 object_start: start.to_array(),
                 expected: expected.mean().to_array(),
@@ -287,7 +306,7 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                 break 'replan;
             }
             if d2 > cfg.chi2_bound {
-                if !note_replan(&mut report, ReplanReason::Strayed, after.object, cfg) {
+                if !note_replan(&mut report, ReplanReason::Strayed, &after, cfg) {
                     break 'replan;
                 }
                 continue 'replan;
@@ -297,7 +316,7 @@ pub fn execute<W: World, O: Observer + ?Sized>(
         if !note_replan(
             &mut report,
             ReplanReason::PlanExhausted,
-            world.observe().object,
+            &world.observe(),
             cfg,
         ) {
             break;
@@ -356,6 +375,7 @@ fn timed_plan(
     match planned {
         Ok(plan) => {
             report.events.push(Event::Planned {
+                time_secs: obs.time_secs,
                 object: obs.object.to_array(),
                 steps: plan.steps.len(),
                 plan_time_ms: ms,
@@ -376,12 +396,13 @@ fn timed_plan(
 fn note_replan(
     report: &mut ExecutionReport,
     reason: ReplanReason,
-    object: Se2<Global, Object>,
+    at: &exp_core::Observation,
     cfg: &ExecuteConfig,
 ) -> bool {
     report.events.push(Event::Replan {
+        time_secs: at.time_secs,
         reason,
-        object: object.to_array(),
+        object: at.object.to_array(),
     });
     report.replans += 1;
     if report.replans > cfg.max_replans {

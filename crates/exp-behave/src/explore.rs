@@ -147,7 +147,8 @@ pub fn push_specs(cfg: &ExploreConfig) -> Vec<PushSpec> {
 }
 
 /// The robot's start pose in the object frame for a push: on the far side of the push
-/// direction, facing along it, `gap_m` short of touching the object's footprint.
+/// direction, facing along it, its bumper (the footprint's reach along the robot's +x)
+/// `gap_m` short of touching the object's footprint.
 pub fn start_pose(
     spec: &PushSpec,
     object: &Footprint,
@@ -167,7 +168,17 @@ pub fn start_pose(
             offset_m: spec.offset_m,
         })?;
     let contact = origin + heading * toi;
-    let back = robot.bounding_radius() + gap_m;
+    // How far the robot's footprint reaches forward of its origin (its bumper).
+    let reach = robot.bounding_radius() + 1.0;
+    let front = robot
+        .shape()
+        .cast_local_ray(
+            &Ray::new(Point2::new(reach, 0.0), Vector2::new(-1.0, 0.0)),
+            2.0 * reach,
+            true,
+        )
+        .map_or(robot.bounding_radius(), |t| reach - t);
+    let back = front + gap_m;
     let p = contact - heading * back;
     Ok(Se2::new_unchecked(p.x, p.y, spec.direction_rad))
 }
@@ -239,7 +250,7 @@ pub fn replay_outcome<W: World>(
 ///
 /// Runs in parallel with rayon. Every world's seed is `substream_seed(seed, index)` of its
 /// position in the fixed work order, so the result is the same whatever the thread count.
-pub fn explore<W, F>(
+pub fn explore<W, E, F>(
     make_world: F,
     object: &Footprint,
     robot: &Footprint,
@@ -250,7 +261,8 @@ pub fn explore<W, F>(
 ) -> Result<Exploration>
 where
     W: World,
-    F: Fn(&Setup) -> W + Sync,
+    E: std::error::Error + Send + Sync + 'static,
+    F: Fn(&Setup) -> std::result::Result<W, E> + Sync,
 {
     if !(cfg.dt_secs.is_finite() && cfg.dt_secs > 0.0) {
         return Err(Error::Config {
@@ -275,7 +287,8 @@ where
                 object: origin,
                 robot: origin * *start,
                 seed: substream_seed(seed, i as u64),
-            });
+            })
+            .map_err(Error::world)?;
             let t0 = w.now_secs();
             let acts = commands(spec, cfg.speed, cfg.dt_secs);
             let (seq, settled) = record(&mut w, &acts, cfg.dt_secs, &cfg.rest)?;
@@ -306,7 +319,8 @@ where
                 object: origin,
                 robot: robot_start,
                 seed: substream_seed(seed, index),
-            });
+            })
+            .map_err(Error::world)?;
             let t0 = w.now_secs();
             let (fin, settled) = replay_outcome(&mut w, seq, &cfg.rest)?;
             progress(1);

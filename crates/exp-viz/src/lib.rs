@@ -18,6 +18,7 @@
 //! ```
 
 pub mod chart;
+pub mod draw;
 mod error;
 mod png;
 mod scene;

@@ -86,7 +86,7 @@ impl Scene {
             max,
             px_per_m,
             margin_px: 24.0,
-            legend_px: 230.0,
+            legend_px: 330.0,
             title: String::new(),
             body: String::new(),
             legend: Vec::new(),

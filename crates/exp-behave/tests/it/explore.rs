@@ -61,7 +61,7 @@ fn exploration_learns_where_pushes_go() {
     let (obj, rob) = footprints();
     let cfg = small_cfg();
     let ex = explore(
-        |s| Toy::new(s.object, s.robot, s.seed, 0.0),
+        |s| Ok::<_, std::convert::Infallible>(Toy::new(s.object, s.robot, s.seed, 0.0)),
         &obj,
         &rob,
         &cfg,
@@ -110,7 +110,7 @@ fn replays_capture_spread_and_are_deterministic_across_thread_counts() {
             .unwrap()
             .install(|| {
                 explore(
-                    |s| Toy::new(s.object, s.robot, s.seed, 0.2),
+                    |s| Ok::<_, std::convert::Infallible>(Toy::new(s.object, s.robot, s.seed, 0.2)),
                     &obj,
                     &rob,
                     &cfg,
@@ -132,7 +132,7 @@ fn replays_capture_spread_and_are_deterministic_across_thread_counts() {
     );
     // Another seed, another result.
     let other = explore(
-        |s| Toy::new(s.object, s.robot, s.seed, 0.2),
+        |s| Ok::<_, std::convert::Infallible>(Toy::new(s.object, s.robot, s.seed, 0.2)),
         &obj,
         &rob,
         &cfg,

@@ -1,0 +1,206 @@
+//! Planning and executing a transport task in the simulator.
+
+use exp_behave::execute::{Event, ExecuteConfig, ExecutionReport, execute};
+use exp_core::rng::rng_from_seed;
+use exp_core::{Action, Global, Library, Map, Object, Observation, Robot, Se2, World as _};
+use exp_rrt::{ExpRrtConfig, ExpRrtPlanner};
+use exp_sim::{ObjectSpec, SimConfig, SimWorld};
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+
+/// Everything a run needs besides the object, library, map, start and goal.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// The simulator.
+    pub sim: SimConfig,
+    /// The planner.
+    pub planner: ExpRrtConfig,
+    /// Execution and monitoring.
+    pub execute: ExecuteConfig,
+    /// Seed of the world (caster angles, friction, noise) and of the planner.
+    pub seed: u64,
+}
+
+/// One control tick of a run: the observation and the command sent after it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Tick {
+    /// Time, seconds.
+    pub time_secs: f64,
+    /// Robot pose observed.
+    pub robot: [f64; 3],
+    /// Object pose observed.
+    pub object: [f64; 3],
+    /// Command sent.
+    pub action: [f64; 3],
+}
+
+/// The result of a run.
+#[derive(Debug, Clone)]
+pub struct RunOutcome {
+    /// What execution reported (success, re-plans, pushes, errors, events, plans).
+    pub report: ExecutionReport,
+    /// Contacts of the object or robot with obstacles or bounds (the simulator's count).
+    pub collisions: usize,
+    /// The contacts counted in `collisions`, in time order.
+    pub collision_events: Vec<exp_sim::CollisionEvent>,
+    /// Simulated time, seconds.
+    pub sim_secs: f64,
+    /// Where the robot started.
+    pub robot_start: Se2<Global, Robot>,
+    /// Every control tick, in order.
+    pub ticks: Vec<Tick>,
+}
+
+impl RunOutcome {
+    /// The observed object trajectory.
+    #[must_use]
+    pub fn object_path(&self) -> Vec<Se2<Global, Object>> {
+        self.ticks
+            .iter()
+            .map(|t| Se2::new_unchecked(t.object[0], t.object[1], t.object[2]))
+            .collect()
+    }
+
+    /// The observed robot trajectory.
+    #[must_use]
+    pub fn robot_path(&self) -> Vec<Se2<Global, Robot>> {
+        self.ticks
+            .iter()
+            .map(|t| Se2::new_unchecked(t.robot[0], t.robot[1], t.robot[2]))
+            .collect()
+    }
+
+    /// Object poses where re-plans were triggered.
+    #[must_use]
+    pub fn replan_poses(&self) -> Vec<Se2<Global, Object>> {
+        self.report
+            .events
+            .iter()
+            .filter_map(|e| match e {
+                Event::Replan { object, .. } => {
+                    Some(Se2::new_unchecked(object[0], object[1], object[2]))
+                }
+                _ => None,
+            })
+            .collect()
+    }
+}
+
+/// Checks that the library was learned for `spec`.
+pub fn check_library(spec: &ObjectSpec, library: &Library) -> Result<()> {
+    if library.object == spec.name {
+        Ok(())
+    } else {
+        Err(Error::WrongObject {
+            library: library.object.clone(),
+            object: spec.name.clone(),
+        })
+    }
+}
+
+/// Checks a start or goal pose for the object with the planner's collision checker.
+pub fn check_pose(
+    planner: &ExpRrtPlanner,
+    role: &'static str,
+    pose: &Se2<Global, Object>,
+) -> Result<()> {
+    planner.check_object_pose(pose).map_err(|p| Error::BadPose {
+        role,
+        x: pose.x(),
+        y: pose.y(),
+        yaw: pose.theta(),
+        reason: p.to_string(),
+    })
+}
+
+/// A collision-free robot pose next to the object: around it at a clearance, facing it,
+/// trying the side opposite the goal first.
+pub fn robot_start_near(
+    planner: &ExpRrtPlanner,
+    library: &Library,
+    object: &Se2<Global, Object>,
+    goal: &Se2<Global, Object>,
+) -> Result<Se2<Global, Robot>> {
+    let r = library.object_footprint.bounding_radius()
+        + library.robot_footprint.bounding_radius()
+        + 0.15;
+    let toward_goal = (goal.y() - object.y()).atan2(goal.x() - object.x());
+    for k in 0..24 {
+        // 0, +15, -15, +30, ... degrees away from "behind the object".
+        let offset =
+            f64::from((k + 1) / 2) * 15f64.to_radians() * if k % 2 == 0 { 1.0 } else { -1.0 };
+        let a = toward_goal + std::f64::consts::PI + offset;
+        let (s, c) = a.sin_cos();
+        let pose = Se2::<Global, Robot>::new_unchecked(
+            object.x() + r * c,
+            object.y() + r * s,
+            a + std::f64::consts::PI,
+        );
+        if planner.check_robot_pose(&pose, object).is_ok() {
+            return Ok(pose);
+        }
+    }
+    Err(Error::NoRobotStart {
+        x: object.x(),
+        y: object.y(),
+    })
+}
+
+/// Plans and executes moving the object from `start` to `goal` in a simulated world with
+/// the map's obstacles. With `opts.execute.learn`, `library` is updated with the outcomes.
+pub fn run(
+    spec: &ObjectSpec,
+    library: &mut Library,
+    map: &Map,
+    start: Se2<Global, Object>,
+    goal: Se2<Global, Object>,
+    opts: &RunOptions,
+) -> Result<RunOutcome> {
+    check_library(spec, library)?;
+    let mut planner_cfg = opts.planner;
+    planner_cfg.goal_tolerance_m = opts.execute.goal_tolerance_m;
+    planner_cfg.goal_tolerance_rad = opts.execute.goal_tolerance_rad;
+    let planner = ExpRrtPlanner::new(library, map, planner_cfg)?;
+    check_pose(&planner, "start", &start)?;
+    check_pose(&planner, "goal", &goal)?;
+    let robot_start = robot_start_near(&planner, library, &start, &goal)?;
+
+    let mut world = SimWorld::new(spec, Some(map), opts.sim.clone(), opts.seed)?;
+    world.set_object_pose(&start)?;
+    world.set_robot_pose(&robot_start)?;
+    let mut ticks = Vec::new();
+    let mut observer = |obs: &Observation, a: &Action| {
+        ticks.push(Tick {
+            time_secs: obs.time_secs,
+            robot: obs.robot.to_array(),
+            object: obs.object.to_array(),
+            action: a.to_array(),
+        });
+    };
+    let mut rng = rng_from_seed(exp_core::rng::substream_seed(opts.seed, 1));
+    let report = execute(
+        &mut world,
+        &planner,
+        library,
+        goal,
+        &opts.execute,
+        &mut rng,
+        &mut observer,
+    )?;
+    let last = world.observe();
+    ticks.push(Tick {
+        time_secs: last.time_secs,
+        robot: last.robot.to_array(),
+        object: last.object.to_array(),
+        action: [0.0; 3],
+    });
+    Ok(RunOutcome {
+        report,
+        collisions: world.collision_count(),
+        collision_events: world.collisions().to_vec(),
+        sim_secs: world.time_secs(),
+        robot_start,
+        ticks,
+    })
+}
