@@ -921,8 +921,11 @@ impl Extender<Se2<Global, Object>> for PushExtender<'_> {
             };
             let robot_end = g_s * prim.robot_path[prim.robot_path.len() - 1];
             self.untried += n as u64;
+            // Rebuilt from (x, y, theta) so the node equals the step's `expected.mean()`
+            // bit for bit.
+            let end = g_s * prim.mean;
             return Some((
-                g_s * prim.mean,
+                Se2::new_unchecked(end.x(), end.y(), end.theta()),
                 PushEdge {
                     experience: prim.id,
                     primitive: i,

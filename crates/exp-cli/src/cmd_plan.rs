@@ -1,0 +1,177 @@
+//! `exp plan`: plan pushes for one object in one map with Exp-RRT.
+
+use std::path::PathBuf;
+
+use anyhow::{Context as _, bail};
+use clap::Args;
+use exp_core::rng::rng_from_seed;
+use exp_core::{Global, Map, Object, Robot, Se2};
+use exp_rrt::{ExpRrtConfig, ExpRrtPlanner, PlanError, PlanReport};
+use serde_json::{Value, json};
+
+use crate::args::parse_pose;
+
+/// Plan a push sequence that takes the object from `--start` into the goal region.
+///
+/// Example: `exp plan --library chair.mcap --map fixtures/maps/office.toml --start 2,2,0 --goal 12,12,1.57 --json`
+///
+/// A start or goal outside the map or in collision is an error (exit code 1) and no search is
+/// run. A search that ends without a plan is not an error: it prints `found: false` with the
+/// reason and the nearest node.
+#[derive(Debug, Args)]
+pub struct PlanArgs {
+    /// The experience library (MCAP, as written by `exp learn`).
+    #[arg(long)]
+    library: PathBuf,
+    /// The map (TOML, `fixtures/maps/*.toml`).
+    #[arg(long)]
+    map: PathBuf,
+    /// The object's start pose `x,y,yaw` (metres, radians, global frame).
+    #[arg(long, value_parser = parse_pose::<Global, Object>, allow_hyphen_values = true)]
+    start: Se2<Global, Object>,
+    /// The object's goal pose `x,y,yaw`.
+    #[arg(long, value_parser = parse_pose::<Global, Object>, allow_hyphen_values = true)]
+    goal: Se2<Global, Object>,
+    /// The robot's start pose `x,y,yaw`: the first push is then preceded by a transit.
+    #[arg(long, value_parser = parse_pose::<Global, Robot>, allow_hyphen_values = true)]
+    robot: Option<Se2<Global, Robot>>,
+    /// Seed of the planner's random generator.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Largest Exp-RRT tree (default: the paper's 33,750).
+    #[arg(long)]
+    max_nodes: Option<usize>,
+    /// Plan pushes only, without the robot's transits between them.
+    #[arg(long)]
+    no_transits: bool,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+fn ms(d: std::time::Duration) -> f64 {
+    d.as_secs_f64() * 1e3
+}
+
+pub fn run(args: PlanArgs) -> anyhow::Result<()> {
+    let map =
+        Map::load(&args.map).with_context(|| format!("invalid map {}", args.map.display()))?;
+    let library = exp_store::load_library(&args.library)
+        .with_context(|| format!("cannot read library {}", args.library.display()))?;
+    let mut config = ExpRrtConfig {
+        transits: !args.no_transits,
+        ..ExpRrtConfig::default()
+    };
+    if let Some(n) = args.max_nodes {
+        config.max_nodes = n;
+    }
+    let planner = ExpRrtPlanner::new(&library, &map, config)
+        .with_context(|| format!("cannot plan with library {}", args.library.display()))?;
+    let report = planner.plan_detailed(
+        args.start,
+        args.robot,
+        args.goal,
+        &mut rng_from_seed(args.seed),
+    );
+    if let Err(e @ PlanError::InvalidPose { .. }) = &report.result {
+        bail!("{e} (map {})", args.map.display());
+    }
+    if args.json {
+        println!("{}", to_json(&report, &map, &library.object, args.seed));
+    } else {
+        print_text(&report);
+    }
+    Ok(())
+}
+
+fn to_json(report: &PlanReport, map: &Map, object: &str, seed: u64) -> Value {
+    let s = &report.stats;
+    let (steps, failure, best) = match &report.result {
+        Ok(plan) => {
+            let steps: Vec<Value> = plan
+                .steps
+                .iter()
+                .map(|st| {
+                    json!({
+                        "experience": st.experience,
+                        "object_start": st.object_start.to_array(),
+                        "object_end": st.expected.mean().to_array(),
+                        "object_end_std": [
+                            st.expected.covariance()[(0, 0)].max(0.0).sqrt(),
+                            st.expected.covariance()[(1, 1)].max(0.0).sqrt(),
+                            st.expected.theta_std(),
+                        ],
+                        "robot_start": st.robot_path.first().map(Se2::to_array),
+                        "robot_end": st.robot_path.last().map(Se2::to_array),
+                        "samples": st.object_path.len(),
+                        "transit": st.transit.iter().map(Se2::to_array).collect::<Vec<_>>(),
+                    })
+                })
+                .collect();
+            (steps, Value::Null, Value::Null)
+        }
+        Err(e) => {
+            let best = match e {
+                PlanError::NotFound { best: Some(b), .. } => json!({
+                    "pose": b.pose.to_array(),
+                    "distance_m": b.distance_m,
+                    "angle_rad": b.angle_rad,
+                }),
+                _ => Value::Null,
+            };
+            (Vec::new(), Value::String(e.to_string()), best)
+        }
+    };
+    json!({
+        "found": report.result.is_ok(),
+        "map": map.name,
+        "object": object,
+        "seed": seed,
+        "pushes": steps.len(),
+        "nodes": s.nodes,
+        "iterations": s.iterations,
+        "plan_time_ms": ms(s.total_time),
+        "search_time_ms": ms(s.search_time),
+        "transit_time_ms": ms(s.transit_time),
+        "collision_checks": s.collision_checks,
+        "shape_checks": s.shape_checks,
+        "failure": failure,
+        "best": best,
+        "steps": steps,
+    })
+}
+
+fn print_text(report: &PlanReport) {
+    let s = &report.stats;
+    match &report.result {
+        Ok(plan) => {
+            println!(
+                "plan: {} pushes, {} nodes, {} collision checks, {:.2} ms ({:.2} ms search)",
+                plan.steps.len(),
+                s.nodes,
+                s.collision_checks,
+                ms(s.total_time),
+                ms(s.search_time)
+            );
+            for (k, st) in plan.steps.iter().enumerate() {
+                let [x0, y0, t0] = st.object_start.to_array();
+                let [x1, y1, t1] = st.expected.mean().to_array();
+                println!(
+                    "  {k:>3}: experience {:>4}  ({x0:.2}, {y0:.2}, {t0:.2}) -> ({x1:.2}, {y1:.2}, {t1:.2}), transit {} waypoints",
+                    st.experience,
+                    st.transit.len()
+                );
+            }
+        }
+        Err(e) => {
+            println!("{e}; {} nodes, {:.2} ms", s.nodes, ms(s.total_time));
+            if let PlanError::NotFound { best: Some(b), .. } = e {
+                let [x, y, t] = b.pose.to_array();
+                println!(
+                    "  nearest node ({x:.2}, {y:.2}, {t:.2}): {:.2} m and {:.2} rad from the goal",
+                    b.distance_m, b.angle_rad
+                );
+            }
+        }
+    }
+}
