@@ -29,7 +29,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..ExpRrtConfig::default()
     };
     let mut all = Vec::new();
-    println!("map        runs  success  search p50/p95 ms  total p50/p95 ms  pushes  nodes p50  checks p50");
+    println!(
+        "map        runs  success  search p50/p95 ms  total p50/p95 ms  pushes  nodes p50  checks p50"
+    );
     for path in paths {
         let map = Map::load(&path)?;
         let planner = ExpRrtPlanner::new(&library, &map, config)?;

@@ -127,21 +127,12 @@ impl MapChecker {
         &self.outer
     }
 
-    fn cell_index(&self, v: f64, origin: f64, n: usize) -> usize {
-        let c = (v - origin) / CELL_M;
-        if c.is_nan() || c < 0.0 {
-            0
-        } else {
-            (c as usize).min(n - 1)
-        }
-    }
-
     fn cell_range(&self, aabb: &Aabb) -> [usize; 4] {
         [
-            self.cell_index(aabb.mins.x, self.origin[0], self.nx),
-            self.cell_index(aabb.maxs.x, self.origin[0], self.nx),
-            self.cell_index(aabb.mins.y, self.origin[1], self.ny),
-            self.cell_index(aabb.maxs.y, self.origin[1], self.ny),
+            cell_index(aabb.mins.x, self.origin[0], self.nx),
+            cell_index(aabb.maxs.x, self.origin[0], self.nx),
+            cell_index(aabb.mins.y, self.origin[1], self.ny),
+            cell_index(aabb.maxs.y, self.origin[1], self.ny),
         ]
     }
 
@@ -158,8 +149,8 @@ impl MapChecker {
                     }
                     // Test each obstacle in one cell only: the cell holding the lower corner
                     // of the overlap of the two boxes.
-                    let cx = self.cell_index(o.aabb.mins.x.max(aabb.mins.x), self.origin[0], self.nx);
-                    let cy = self.cell_index(o.aabb.mins.y.max(aabb.mins.y), self.origin[1], self.ny);
+                    let cx = cell_index(o.aabb.mins.x.max(aabb.mins.x), self.origin[0], self.nx);
+                    let cy = cell_index(o.aabb.mins.y.max(aabb.mins.y), self.origin[1], self.ny);
                     if (cx, cy) != (x, y) {
                         continue;
                     }
@@ -188,7 +179,10 @@ impl MapChecker {
         let r = placed.radius;
         let disc = Aabb::new(Point2::new(t.x - r, t.y - r), Point2::new(t.x + r, t.y + r));
         let rb = placed.box_radius;
-        let outer_disc = Aabb::new(Point2::new(t.x - rb, t.y - rb), Point2::new(t.x + rb, t.y + rb));
+        let outer_disc = Aabb::new(
+            Point2::new(t.x - rb, t.y - rb),
+            Point2::new(t.x + rb, t.y + rb),
+        );
         if !self.outer.contains(&outer_disc) {
             let exact = placed.shape.compute_aabb(iso);
             if !self.outer.contains(&exact) {
@@ -216,6 +210,15 @@ impl MapChecker {
         self.any_overlapping(&aabb, |o| {
             shapes_intersect(&id, &capsule as &dyn Shape, &o.iso, o.shape.as_ref())
         })
+    }
+}
+
+fn cell_index(v: f64, origin: f64, n: usize) -> usize {
+    let c = (v - origin) / CELL_M;
+    if c.is_nan() || c < 0.0 {
+        0
+    } else {
+        (c as usize).min(n - 1)
     }
 }
 

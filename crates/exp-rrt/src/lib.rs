@@ -72,9 +72,7 @@ pub mod synthetic;
 pub mod transit;
 pub mod verify;
 
-pub use error::{
-    Approach, Error, PlanError, PoseProblem, PoseRole, Result, SearchFailure,
-};
+pub use error::{Approach, Error, PlanError, PoseProblem, PoseRole, Result, SearchFailure};
 pub use planner::{
     ExpRrtConfig, ExpRrtPlanner, Plan, PlanReport, PlanStats, PlanStep, PushEdge, SearchTree,
     VarianceFilter,

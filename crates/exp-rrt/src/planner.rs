@@ -29,8 +29,7 @@ use exp_core::na::{Isometry2, Point2, SymmetricEigen};
 use exp_core::parry2d::bounding_volume::Aabb;
 use exp_core::rng::DetRng;
 use exp_core::{
-    Global, Library, Map, Object, PoseGaussian, Robot, Se2, SigmaParams, Stationary,
-    similarity_raw,
+    Global, Library, Map, Object, PoseGaussian, Robot, Se2, SigmaParams, Stationary, similarity_raw,
 };
 use rand::RngExt as _;
 
@@ -151,7 +150,8 @@ impl ExpRrtConfig {
         if let Some(d) = self.d_max {
             positive("d_max", d)?;
         }
-        if !(self.transit.contact_tolerance_m.is_finite() && self.transit.contact_tolerance_m >= 0.0)
+        if !(self.transit.contact_tolerance_m.is_finite()
+            && self.transit.contact_tolerance_m >= 0.0)
         {
             return Err(Error::InvalidConfig {
                 field: "transit.contact_tolerance_m",
@@ -408,7 +408,10 @@ impl ExpRrtPlanner {
     /// Whether the object may rest at `pose`: inside the bounds, clear of obstacles.
     pub fn check_object_pose(&self, pose: &Se2<Global, Object>) -> Result<(), PoseProblem> {
         let b = &self.bounds;
-        if !(pose.x() >= b.min[0] && pose.x() <= b.max[0] && pose.y() >= b.min[1] && pose.y() <= b.max[1])
+        if !(pose.x() >= b.min[0]
+            && pose.x() <= b.max[0]
+            && pose.y() >= b.min[1]
+            && pose.y() <= b.max[1])
         {
             return Err(PoseProblem::OutsideBounds);
         }
@@ -426,7 +429,10 @@ impl ExpRrtPlanner {
         object: &Se2<Global, Object>,
     ) -> Result<(), PoseProblem> {
         let b = &self.bounds;
-        if !(pose.x() >= b.min[0] && pose.x() <= b.max[0] && pose.y() >= b.min[1] && pose.y() <= b.max[1])
+        if !(pose.x() >= b.min[0]
+            && pose.x() <= b.max[0]
+            && pose.y() >= b.min[1]
+            && pose.y() <= b.max[1])
         {
             return Err(PoseProblem::OutsideBounds);
         }
@@ -473,8 +479,15 @@ impl ExpRrtPlanner {
         rng: &mut DetRng,
     ) -> Option<Vec<Se2<Global, Robot>>> {
         let mut counters = Counters::default();
-        self.transit_points(from, to, object, self.config.transit.max_nodes, rng, &mut counters)
-            .map(|pts| polyline_poses(&pts, from, to))
+        self.transit_points(
+            from,
+            to,
+            object,
+            self.config.transit.max_nodes,
+            rng,
+            &mut counters,
+        )
+        .map(|pts| polyline_poses(&pts, from, to))
     }
 
     fn transit_points(
@@ -516,11 +529,15 @@ impl ExpRrtPlanner {
         goal: Se2<Global, Object>,
         rng: &mut DetRng,
     ) -> std::result::Result<Plan, PlanError> {
-        self.plan_detailed(object_start, robot_start, goal, rng).result
+        self.plan_detailed(object_start, robot_start, goal, rng)
+            .result
     }
 
     /// [`ExpRrtPlanner::plan`], also returning the search tree and the statistics when no
     /// plan is found.
+    // One linear story: validate, search, assemble the steps; splitting it would only move
+    // the shared locals into a struct.
+    #[allow(clippy::too_many_lines)]
     pub fn plan_detailed(
         &self,
         object_start: Se2<Global, Object>,
@@ -583,8 +600,7 @@ impl ExpRrtPlanner {
             .unwrap_or(self.config.max_nodes as u64 * 20);
         let object = &self.object;
         let checker = &self.checker;
-        let validity =
-            move |p: &Se2<Global, Object>| !checker.collides(object, p.isometry());
+        let validity = move |p: &Se2<Global, Object>| !checker.collides(object, p.isometry());
         let mut rrt = Rrt::new(
             sampler,
             SimilarityIndex::<Global, Object>::new(&self.bounds, self.d_max),
@@ -729,13 +745,18 @@ impl Primitive {
     ) -> Self {
         let seq = &e.sequence;
         let origin: Se2<Global, Stationary> = Se2::identity();
-        let (object_path, robot_path): (Vec<Se2<Stationary, Object>>, Vec<Se2<Stationary, Robot>>) =
-            seq.poses_from(&origin)
-                .map(|(o, r)| (o.retag(), r.retag()))
-                .unzip();
+        let (object_path, robot_path): LocalPaths = seq
+            .poses_from(&origin)
+            .map(|(o, r)| (o.retag(), r.retag()))
+            .unzip();
         let object_sweep = subdivide(&object_path, object.radius, config.collision_step_m);
         let robot_sweep = subdivide(&robot_path, robot.radius, config.collision_step_m);
-        let mut bx = [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY];
+        let mut bx = [
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
         let mut cover = |p: &exp_core::na::Vector2<f64>, r: f64| {
             bx[0] = bx[0].min(p.x - r);
             bx[1] = bx[1].max(p.x + r);
@@ -773,6 +794,9 @@ impl Primitive {
         }
     }
 }
+
+/// A push's object and robot poses in its stationary frame.
+type LocalPaths = (Vec<Se2<Stationary, Object>>, Vec<Se2<Stationary, Robot>>);
 
 /// The poses of a trajectory with intermediate ones inserted (along the SE(2) geodesic) so
 /// that no point within `radius` of the body origin moves more than `step` between two
@@ -902,20 +926,18 @@ impl Extender<Se2<Global, Object>> for PushExtender<'_> {
             let robot_first = g_s * prim.robot_path[0];
             let transit = match robot_before {
                 Some(from_robot) if planner.config.transits => {
-                    match planner.transit_points(
+                    let Some(t) = planner.transit_points(
                         &from_robot,
                         &robot_first,
                         from.state,
                         planner.config.transit.search_max_nodes,
                         rng,
                         &mut self.counters,
-                    ) {
-                        Some(t) => t,
-                        None => {
-                            self.counters.transit_rejections += 1;
-                            continue;
-                        }
-                    }
+                    ) else {
+                        self.counters.transit_rejections += 1;
+                        continue;
+                    };
+                    t
                 }
                 _ => Vec::new(),
             };

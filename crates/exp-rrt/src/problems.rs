@@ -107,10 +107,19 @@ impl Regions {
             label[seed] = next;
             queue.push_back(seed);
             while let Some(i) = queue.pop_front() {
-                let (x, y) = ((i % nx) as isize, (i / nx) as isize);
-                for (dx, dy) in [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
+                let (x, y) = ((i % nx).cast_signed(), (i / nx).cast_signed());
+                for (dx, dy) in [
+                    (-1, -1),
+                    (0, -1),
+                    (1, -1),
+                    (-1, 0),
+                    (1, 0),
+                    (-1, 1),
+                    (0, 1),
+                    (1, 1),
+                ] {
                     let (u, v) = (x + dx, y + dy);
-                    if u < 0 || v < 0 || u >= nx as isize || v >= ny as isize {
+                    if u < 0 || v < 0 || u >= nx.cast_signed() || v >= ny.cast_signed() {
                         continue;
                     }
                     let j = v as usize * nx + u as usize;
@@ -153,7 +162,10 @@ pub fn draw_problems(map: &Map, object: &Footprint, spec: &ProblemSpec) -> Vec<P
         let x = rng.random_range(b.min[0]..=b.max[0]);
         let y = rng.random_range(b.min[1]..=b.max[1]);
         let t = rng.random_range(-PI..=PI);
-        (Se2::<Global, Object>::new_unchecked(x, y, t), regions.at(x, y))
+        (
+            Se2::<Global, Object>::new_unchecked(x, y, t),
+            regions.at(x, y),
+        )
     };
     let mut out = Vec::with_capacity(spec.count);
     'problems: for _ in 0..spec.count {

@@ -182,7 +182,10 @@ impl<S, P> Tree<S, P> {
     {
         let ids = self.lineage(id);
         Path {
-            states: ids.iter().map(|&i| self.states[i.index()].clone()).collect(),
+            states: ids
+                .iter()
+                .map(|&i| self.states[i.index()].clone())
+                .collect(),
             edges: ids
                 .iter()
                 .skip(1)
@@ -353,12 +356,7 @@ where
 {
     type Payload = P;
 
-    fn extend(
-        &mut self,
-        from: NodeRef<'_, S, P>,
-        toward: &S,
-        rng: &mut DetRng,
-    ) -> Option<(S, P)> {
+    fn extend(&mut self, from: NodeRef<'_, S, P>, toward: &S, rng: &mut DetRng) -> Option<(S, P)> {
         self(from.state, toward, rng)
     }
 }
@@ -702,8 +700,7 @@ impl<Sm, Cn, Ex, Go, Va, Te> Rrt<Sm, Cn, Ex, Go, Va, Te> {
             let Some(near) = self.closest.closest(&sample) else {
                 continue;
             };
-            let Some((state, payload)) = self.extender.extend(tree.node(near), &sample, rng)
-            else {
+            let Some((state, payload)) = self.extender.extend(tree.node(near), &sample, rng) else {
                 continue;
             };
             if !self.validity.is_valid(&state) {

@@ -123,7 +123,9 @@ pub fn default_pushes() -> Vec<KinematicPush> {
         }
     }
     for turn in [20.0, -20.0, 45.0, -45.0] {
-        pushes.push(KinematicPush::Turn { turn_rad: deg(turn) });
+        pushes.push(KinematicPush::Turn {
+            turn_rad: deg(turn),
+        });
     }
     pushes
 }
@@ -171,7 +173,13 @@ fn experience(spec: &KinematicSpec, id: u32, push: &KinematicPush) -> Experience
             let r = Se2::<Object, Robot>::new_unchecked(-back * c, -back * s, direction_rad);
             let t = length_m / spec.speed_mps;
             let v = spec.speed_mps;
-            (r, Vector3::new(v * c, v * s, turn_rad / t), t, length_m, turn_rad)
+            (
+                r,
+                Vector3::new(v * c, v * s, turn_rad / t),
+                t,
+                length_m,
+                turn_rad,
+            )
         }
         KinematicPush::Turn { turn_rad } => {
             let side = turn_rad.signum();

@@ -151,9 +151,13 @@ impl<'a> DiscSpace<'a> {
                 shape: object_shape,
                 iso: object_iso,
                 allowed_penetration_m: allowed,
-                reach: object_shape.compute_local_aabb().mins.coords.norm().max(
-                    object_shape.compute_local_aabb().maxs.coords.norm(),
-                ) + object_shape.compute_local_aabb().extents().norm(),
+                reach: object_shape
+                    .compute_local_aabb()
+                    .mins
+                    .coords
+                    .norm()
+                    .max(object_shape.compute_local_aabb().maxs.coords.norm())
+                    + object_shape.compute_local_aabb().extents().norm(),
             }),
         )
     }
@@ -317,10 +321,7 @@ pub fn plan_disc_path_within(
     let b = space.checker.bounds();
     let (lo, hi) = (b.mins, b.maxs);
     let sampler = |rng: &mut DetRng| {
-        Point2::new(
-            rng.random_range(lo.x..=hi.x),
-            rng.random_range(lo.y..=hi.y),
-        )
+        Point2::new(rng.random_range(lo.x..=hi.x), rng.random_range(lo.y..=hi.y))
     };
     let distance = |a: &Point2<f64>, b: &Point2<f64>| (a - b).norm_squared();
     let mut rrt = Rrt::new(

@@ -152,6 +152,8 @@ pub fn check_plan(
 /// are collision-free; and, when `previous_robot` is given, the transit leads from there to
 /// the push start without touching obstacles or cutting into the object.
 #[must_use]
+// A checklist read top to bottom; each block is one of the checks the docs list.
+#[allow(clippy::too_many_lines)]
 pub fn check_step(
     map: &Map,
     library: &Library,
@@ -196,7 +198,10 @@ pub fn check_step(
         .outcome_gaussian()
         .transformed(&step.object_start.retag::<Global, exp_core::Stationary>());
     if expected.mean().distance(&step.expected.mean()) > 1e-9
-        || (expected.covariance() - step.expected.covariance()).abs().max() > 1e-12
+        || (expected.covariance() - step.expected.covariance())
+            .abs()
+            .max()
+            > 1e-12
     {
         out.push(Violation::NotTheReplay {
             step: k,
@@ -232,9 +237,11 @@ pub fn check_step(
     }
 
     if let Some(from) = previous_robot {
-        let (Some(first), Some(last), Some(push_start)) =
-            (step.transit.first(), step.transit.last(), step.robot_path.first())
-        else {
+        let (Some(first), Some(last), Some(push_start)) = (
+            step.transit.first(),
+            step.transit.last(),
+            step.robot_path.first(),
+        ) else {
             out.push(Violation::TransitEnds { step: k });
             return out;
         };

@@ -28,7 +28,11 @@ fn library() -> PathBuf {
 fn problem(map: &str) -> (String, String) {
     let m = exp_core::Map::load(maps().join(map)).unwrap();
     let lib = exp_rrt::synthetic::kinematic_library(&exp_rrt::synthetic::KinematicSpec::default());
-    let spec = exp_rrt::problems::ProblemSpec { count: 1, seed: 2, ..Default::default() };
+    let spec = exp_rrt::problems::ProblemSpec {
+        count: 1,
+        seed: 2,
+        ..Default::default()
+    };
     let p = exp_rrt::problems::draw_problems(&m, &lib.object_footprint, &spec)[0];
     let f = |q: exp_core::Se2<exp_core::Global, exp_core::Object>| {
         let [x, y, t] = q.to_array();
@@ -67,12 +71,16 @@ fn plans_on_a_shipped_map_as_json() {
     assert!(!steps.is_empty());
     let first: Vec<f64> = start.split(',').map(|v| v.parse().unwrap()).collect();
     let got: Vec<f64> = serde_json::from_value(steps[0]["object_start"].clone()).unwrap();
-    assert!(got.iter().zip(&first).all(|(a, b)| (a - b).abs() < 1e-9), "{got:?} vs {first:?}");
+    assert!(
+        got.iter().zip(&first).all(|(a, b)| (a - b).abs() < 1e-9),
+        "{got:?} vs {first:?}"
+    );
     for s in steps {
         assert!(s["experience"].is_u64());
         assert_eq!(s["object_end"].as_array().unwrap().len(), 3);
     }
-    let end: Vec<f64> = serde_json::from_value(steps.last().unwrap()["object_end"].clone()).unwrap();
+    let end: Vec<f64> =
+        serde_json::from_value(steps.last().unwrap()["object_end"].clone()).unwrap();
     let g: Vec<f64> = goal.split(',').map(|v| v.parse().unwrap()).collect();
     assert!((end[0] - g[0]).hypot(end[1] - g[1]) <= 0.2);
     // Same seed, same plan.
@@ -119,7 +127,15 @@ fn an_unreachable_goal_reports_not_found() {
         .arg(library())
         .arg("--map")
         .arg(maps().join("maze.toml"))
-        .args(["--start", &start, "--goal", &goal, "--max-nodes", "5", "--json"])
+        .args([
+            "--start",
+            &start,
+            "--goal",
+            &goal,
+            "--max-nodes",
+            "5",
+            "--json",
+        ])
         .output()
         .unwrap();
     assert!(

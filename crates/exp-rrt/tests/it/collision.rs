@@ -57,7 +57,6 @@ fn a_segment_hits_what_its_discs_hit() {
     let maps = shipped_maps();
     let disc = Footprint::circle(0.25).unwrap();
     let mut rng = exp_core::rng::rng_from_seed(9);
-    use rand::RngExt as _;
     for map in &maps {
         let checker = MapChecker::new(map);
         for _ in 0..300 {
@@ -68,7 +67,11 @@ fn a_segment_hits_what_its_discs_hit() {
                 map.collides(&disc, &Se2::<Global, Object>::new_unchecked(p.x, p.y, 0.0))
             });
             if sampled {
-                assert!(checker.segment_collides(&a, &b, 0.25), "{a:?}-{b:?} in {}", map.name);
+                assert!(
+                    checker.segment_collides(&a, &b, 0.25),
+                    "{a:?}-{b:?} in {}",
+                    map.name
+                );
             }
         }
     }

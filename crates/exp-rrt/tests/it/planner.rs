@@ -45,7 +45,7 @@ fn plans_on_a_small_map_and_every_step_rechecks_clean() {
         assert!(violations.is_empty(), "seed {seed}: {violations:?}");
         // Every step has a transit (the robot start was given).
         assert!(plan.steps.iter().all(|s| s.transit.len() >= 2));
-        assert!(plan.stats.nodes >= plan.steps.len() + 1);
+        assert!(plan.stats.nodes > plan.steps.len());
         assert!(plan.stats.collision_checks >= plan.steps.len() as u64);
     }
 }
@@ -58,11 +58,26 @@ fn the_recheck_catches_a_corrupted_plan() {
     let planner = ExpRrtPlanner::new(&lib, &map, config).unwrap();
     let start = pose(1.5, 1.5, 0.0);
     let goal = pose(6.5, 1.5, 0.0);
-    let mut plan = planner.plan(start, None, goal, &mut rng_from_seed(3)).unwrap();
+    let mut plan = planner
+        .plan(start, None, goal, &mut rng_from_seed(3))
+        .unwrap();
     // Shift one step's trajectories onto the wall: the re-check must object.
     let shift = |p: Se2<Global, Object>| Se2::new_unchecked(4.0, 1.0, p.theta());
-    plan.steps[0].object_path = plan.steps[0].object_path.iter().map(|p| shift(*p)).collect();
-    let v = check_plan(&map, &lib, &plan, &start, None, &goal, false, &VerifyConfig::from(&config));
+    plan.steps[0].object_path = plan.steps[0]
+        .object_path
+        .iter()
+        .map(|p| shift(*p))
+        .collect();
+    let v = check_plan(
+        &map,
+        &lib,
+        &plan,
+        &start,
+        None,
+        &goal,
+        false,
+        &VerifyConfig::from(&config),
+    );
     assert!(!v.is_empty());
 }
 
@@ -101,9 +116,19 @@ size = [0.2, 3.2]
     };
     let planner = ExpRrtPlanner::new(&lib, &map, config).unwrap();
     let err = planner
-        .plan(pose(2.0, 2.0, 0.0), None, pose(7.5, 7.5, 0.0), &mut rng_from_seed(1))
+        .plan(
+            pose(2.0, 2.0, 0.0),
+            None,
+            pose(7.5, 7.5, 0.0),
+            &mut rng_from_seed(1),
+        )
         .unwrap_err();
-    let PlanError::NotFound { failure, nodes, best } = err else {
+    let PlanError::NotFound {
+        failure,
+        nodes,
+        best,
+    } = err
+    else {
         panic!("expected NotFound, got {err:?}");
     };
     assert_eq!(failure, SearchFailure::NodeLimit { nodes: 400 });
@@ -141,9 +166,17 @@ size = [1.3, 0.2]
     .unwrap();
     let lib = library();
     let planner = ExpRrtPlanner::new(&lib, &map, ExpRrtConfig::default()).unwrap();
-    let report = planner.plan_detailed(pose(5.0, 5.0, 0.0), None, pose(8.0, 8.0, 0.0), &mut rng_from_seed(1));
+    let report = planner.plan_detailed(
+        pose(5.0, 5.0, 0.0),
+        None,
+        pose(8.0, 8.0, 0.0),
+        &mut rng_from_seed(1),
+    );
     let err = report.result.unwrap_err();
-    assert_eq!(err.search_failure(), Some(SearchFailure::Exhausted { nodes: 1 }));
+    assert_eq!(
+        err.search_failure(),
+        Some(SearchFailure::Exhausted { nodes: 1 })
+    );
     assert_eq!(report.stats.collision_checks, lib.experiences.len() as u64);
 }
 
@@ -158,20 +191,37 @@ fn invalid_poses_are_named_errors_not_searches() {
     let err = planner.plan(in_wall, None, free, &mut rng).unwrap_err();
     assert!(matches!(
         err,
-        PlanError::InvalidPose { role: PoseRole::ObjectStart, problem: PoseProblem::Collides, .. }
+        PlanError::InvalidPose {
+            role: PoseRole::ObjectStart,
+            problem: PoseProblem::Collides,
+            ..
+        }
     ));
     let err = planner.plan(free, None, outside, &mut rng).unwrap_err();
     assert!(matches!(
         err,
-        PlanError::InvalidPose { role: PoseRole::ObjectGoal, problem: PoseProblem::OutsideBounds, .. }
+        PlanError::InvalidPose {
+            role: PoseRole::ObjectGoal,
+            problem: PoseProblem::OutsideBounds,
+            ..
+        }
     ));
     assert!(err.to_string().contains("object goal"), "{err}");
     let err = planner
-        .plan(free, Some(pose(1.5, 1.5, 0.0)), pose(6.5, 1.5, 0.0), &mut rng)
+        .plan(
+            free,
+            Some(pose(1.5, 1.5, 0.0)),
+            pose(6.5, 1.5, 0.0),
+            &mut rng,
+        )
         .unwrap_err();
     assert!(matches!(
         err,
-        PlanError::InvalidPose { role: PoseRole::RobotStart, problem: PoseProblem::OverlapsObject, .. }
+        PlanError::InvalidPose {
+            role: PoseRole::RobotStart,
+            problem: PoseProblem::OverlapsObject,
+            ..
+        }
     ));
 }
 
@@ -251,7 +301,12 @@ fn the_planner_is_shared_across_threads() {
                 let planner = &planner;
                 s.spawn(move || {
                     planner
-                        .plan(pose(1.5, 1.5, 0.0), None, pose(6.5, 1.5, 0.0), &mut rng_from_seed(seed))
+                        .plan(
+                            pose(1.5, 1.5, 0.0),
+                            None,
+                            pose(6.5, 1.5, 0.0),
+                            &mut rng_from_seed(seed),
+                        )
                         .is_ok()
                 })
             })
@@ -273,7 +328,9 @@ fn check_push_and_plan_transit_for_execution() {
     // From the object's far side to behind it: the transit goes around the object.
     let from = pose(2.3, 3.0, PI);
     let to = pose(0.9, 3.0, 0.0);
-    let path = planner.plan_transit(&from, &to, &object, &mut rng_from_seed(0)).unwrap();
+    let path = planner
+        .plan_transit(&from, &to, &object, &mut rng_from_seed(0))
+        .unwrap();
     assert!(path.len() >= 3, "the straight line cuts through the object");
     assert_eq!((path[0], *path.last().unwrap()), (from, to));
 }

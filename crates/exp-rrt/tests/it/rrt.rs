@@ -5,8 +5,8 @@ use std::time::Duration;
 use exp_core::rng::{DetRng, rng_from_seed};
 use exp_rrt::SearchFailure;
 use exp_rrt::rrt::{
-    Deadline, Extender, IterationLimit, LinearScan, NodeId, NodeLimit, NodeRef, Rrt,
-    ToleranceGoal, shortcut,
+    Deadline, Extender, IterationLimit, LinearScan, NodeId, NodeLimit, NodeRef, Rrt, ToleranceGoal,
+    shortcut,
 };
 use rand::RngExt as _;
 
@@ -16,8 +16,11 @@ fn dist(a: &P2, b: &P2) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
 }
 
+#[allow(clippy::type_complexity)]
 /// A 10 x 10 square (never left) with a wall at x = 5 for y < 8; steps of at most 0.5.
-fn toy(goal: P2) -> Rrt<
+fn toy(
+    goal: P2,
+) -> Rrt<
     impl FnMut(&mut DetRng) -> P2,
     LinearScan<P2, fn(&P2, &P2) -> f64>,
     impl FnMut(&P2, &P2, &mut DetRng) -> Option<(P2, u32)>,
@@ -30,7 +33,10 @@ fn toy(goal: P2) -> Rrt<
             return None;
         }
         let s = (0.5 / d).min(1.0);
-        let next = [from[0] + (to[0] - from[0]) * s, from[1] + (to[1] - from[1]) * s];
+        let next = [
+            from[0] + (to[0] - from[0]) * s,
+            from[1] + (to[1] - from[1]) * s,
+        ];
         let crosses = (from[0] - 5.0) * (next[0] - 5.0) <= 0.0 && from[1].max(next[1]) < 8.0;
         let outside = !(0.0..=10.0).contains(&next[0]) || !(0.0..=10.0).contains(&next[1]);
         (!crosses && !outside).then_some((next, (s * 1000.0) as u32))
@@ -50,7 +56,10 @@ fn finds_a_path_around_the_wall() {
     let path = search.path().unwrap();
     assert!(dist(path.states.last().unwrap(), &[8.0, 1.0]) <= 0.3);
     assert_eq!(path.edges.len() + 1, path.states.len());
-    assert!(path.states.iter().any(|s| s[1] >= 8.0), "it must pass above the wall");
+    assert!(
+        path.states.iter().any(|s| s[1] >= 8.0),
+        "it must pass above the wall"
+    );
     // The export describes the same tree.
     let export = search.tree.export(|p| *p);
     assert_eq!(export.states.len(), search.tree.len());
@@ -84,7 +93,10 @@ fn termination_conditions_are_typed() {
 
     let mut rrt = toy([20.0, 20.0]).with_termination(IterationLimit(10));
     let s = rrt.solve([1.0, 1.0], &mut rng_from_seed(2));
-    assert_eq!(s.outcome, Err(SearchFailure::IterationLimit { iterations: 10 }));
+    assert_eq!(
+        s.outcome,
+        Err(SearchFailure::IterationLimit { iterations: 10 })
+    );
 
     let mut rrt = toy([20.0, 20.0]).with_termination(Deadline(Duration::from_millis(5)));
     let s = rrt.solve([1.0, 1.0], &mut rng_from_seed(2));
@@ -93,7 +105,10 @@ fn termination_conditions_are_typed() {
     // A pair stops at whichever comes first.
     let mut rrt = toy([20.0, 20.0]).with_termination((NodeLimit(1_000_000), IterationLimit(7)));
     let s = rrt.solve([1.0, 1.0], &mut rng_from_seed(2));
-    assert_eq!(s.outcome, Err(SearchFailure::IterationLimit { iterations: 7 }));
+    assert_eq!(
+        s.outcome,
+        Err(SearchFailure::IterationLimit { iterations: 7 })
+    );
 }
 
 #[test]
@@ -145,7 +160,9 @@ fn start_in_the_goal_is_a_zero_length_path() {
 
 #[test]
 fn shortcut_keeps_ends_and_validity() {
-    let states: Vec<P2> = (0..20).map(|i| [i as f64 * 0.5, if i % 2 == 0 { 0.0 } else { 1.0 }]).collect();
+    let states: Vec<P2> = (0..20)
+        .map(|i| [f64::from(i) * 0.5, if i % 2 == 0 { 0.0 } else { 1.0 }])
+        .collect();
     let valid = |a: &P2, b: &P2| dist(a, b) < 3.0;
     let short = shortcut(&states, valid);
     assert_eq!(short.first(), states.first());

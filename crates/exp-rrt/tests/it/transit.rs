@@ -3,9 +3,9 @@
 use exp_core::na::{Isometry2, Point2};
 use exp_core::parry2d::shape::SharedShape;
 use exp_core::rng::rng_from_seed;
+use exp_core::{Global, Robot, Se2};
 use exp_rrt::collision::MapChecker;
 use exp_rrt::transit::{DiscSpace, TransitConfig, plan_disc_path, polyline_poses};
-use exp_core::{Global, Robot, Se2};
 
 use crate::common::{shipped_maps, small_map};
 
@@ -18,7 +18,14 @@ fn transits_avoid_obstacles_and_the_object() {
     let (a, b) = (Point2::new(1.2, 3.0), Point2::new(2.8, 3.0));
     let space = DiscSpace::for_transit(&checker, 0.25, &object, object_iso, 0.02, &a, &b);
     assert!(!space.segment_free(&a, &b), "straight through the object");
-    let path = plan_disc_path(&space, a, b, &TransitConfig::default(), &mut rng_from_seed(4)).unwrap();
+    let path = plan_disc_path(
+        &space,
+        a,
+        b,
+        &TransitConfig::default(),
+        &mut rng_from_seed(4),
+    )
+    .unwrap();
     assert!(path.len() >= 3);
     assert!(path.windows(2).all(|w| space.segment_free(&w[0], &w[1])));
     // Shortcutting leaves few waypoints.
@@ -58,7 +65,11 @@ fn transits_through_the_shipped_maps() {
 fn polyline_poses_turn_smoothly_and_keep_the_ends() {
     let from = Se2::<Global, Robot>::new(0.0, 0.0, 3.0).unwrap();
     let to = Se2::<Global, Robot>::new(2.0, 0.0, -3.0).unwrap();
-    let pts = [Point2::new(0.0, 0.0), Point2::new(1.0, 0.0), Point2::new(2.0, 0.0)];
+    let pts = [
+        Point2::new(0.0, 0.0),
+        Point2::new(1.0, 0.0),
+        Point2::new(2.0, 0.0),
+    ];
     let poses = polyline_poses(&pts, &from, &to);
     assert_eq!((poses[0], poses[2]), (from, to));
     // Halfway round the short way, through pi.
