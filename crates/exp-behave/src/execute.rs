@@ -48,6 +48,9 @@ pub struct ExecuteConfig {
     pub rest: RestConfig,
     /// Fold each executed push's observed outcome into the library's statistics.
     pub learn: bool,
+    /// Monitor each push (outcome test and safety re-check before pushing). Off, the first
+    /// plan is executed blind, as an ablation.
+    pub monitor: bool,
 }
 
 impl Default for ExecuteConfig {
@@ -62,6 +65,7 @@ impl Default for ExecuteConfig {
             drive: DriveConfig::default(),
             rest: RestConfig::default(),
             learn: false,
+            monitor: true,
         }
     }
 }
@@ -262,7 +266,9 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             let sequence = experience.sequence.clone();
             // The plan checked this push from the planned pose; the object is where it is.
             let here = world.observe();
-            if planner.check_push(planned_step.experience, &here.object) != Some(true) {
+            if cfg.monitor
+                && planner.check_push(planned_step.experience, &here.object) != Some(true)
+            {
                 if !note_replan(&mut report, ReplanReason::PushUnsafe, &here, cfg) {
                     break 'replan;
                 }
@@ -305,7 +311,7 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                 report.success = true;
                 break 'replan;
             }
-            if d2 > cfg.chi2_bound {
+            if cfg.monitor && d2 > cfg.chi2_bound {
                 if !note_replan(&mut report, ReplanReason::Strayed, &after, cfg) {
                     break 'replan;
                 }
@@ -399,20 +405,19 @@ fn note_replan(
     at: &exp_core::Observation,
     cfg: &ExecuteConfig,
 ) -> bool {
+    if report.replans >= cfg.max_replans {
+        report.failure = Some(Failure::ReplanLimit {
+            limit: cfg.max_replans,
+        });
+        return false;
+    }
     report.events.push(Event::Replan {
         time_secs: at.time_secs,
         reason,
         object: at.object.to_array(),
     });
     report.replans += 1;
-    if report.replans > cfg.max_replans {
-        report.failure = Some(Failure::ReplanLimit {
-            limit: cfg.max_replans,
-        });
-        false
-    } else {
-        true
-    }
+    true
 }
 
 fn plan_error_text(e: &PlanError) -> String {

@@ -8,6 +8,7 @@
 //!   world with the map's obstacles; every control tick is kept.
 //! - [`record`]: a run as an MCAP log Foxglove opens (scene, transforms, poses, plan) and
 //!   `exp import` reads back.
+//! - [`eval`]: the evaluation benchmark over objects, maps and ablations.
 //! - [`picture`]: a run or a plan drawn like the paper's Figure 4.
 //!
 //! The planner here still knows the object only through its library: the simulator is
@@ -15,6 +16,7 @@
 
 pub mod demo;
 mod error;
+pub mod eval;
 pub mod learn;
 pub mod picture;
 pub mod record;

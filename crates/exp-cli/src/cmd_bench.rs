@@ -1,0 +1,298 @@
+//! `exp bench eval`: the evaluation benchmark over objects, maps and ablations.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Context as _;
+use clap::{Args, Subcommand};
+use exp_behave::explore::{ExploreConfig, planned_runs};
+use exp_core::Map;
+use exp_lab::eval::{EvalConfig, Subject, Variant};
+use exp_sim::{ObjectSpec, SimConfig};
+
+use crate::progress;
+
+/// Benchmarks.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    #[command(subcommand)]
+    command: BenchCommand,
+}
+
+#[derive(Debug, Subcommand)]
+enum BenchCommand {
+    /// The paper's evaluation: learn each object, then plan and execute start/goal pairs on
+    /// every map with re-planning, with ablations; write JSON, Markdown, PNG plots and OMPL
+    /// benchmark logs.
+    ///
+    /// Example (full run): `exp bench eval --trials 10 --jobs 2 --out bench-out`
+    Eval(EvalArgs),
+}
+
+#[derive(Debug, Args)]
+struct EvalArgs {
+    /// Objects, comma-separated (built-in names or object files).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "chair,tray-cart,shopping-cart,stool"
+    )]
+    objects: Vec<String>,
+    /// Directory of map files (`*.toml`), taken in name order.
+    #[arg(long, default_value = "fixtures/maps")]
+    maps: PathBuf,
+    /// Start/goal pairs per object and map.
+    #[arg(long, default_value_t = 10)]
+    trials: usize,
+    /// Seed of learning, problems and worlds.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Configurations, comma-separated: full, no-sigma, no-replan, no-variance-filter.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "full,no-sigma,no-replan,no-variance-filter"
+    )]
+    variants: Vec<String>,
+    /// Replays per sequence when learning.
+    #[arg(long, default_value_t = 10)]
+    replays: usize,
+    /// Use `DIR/<object>.mcap` libraries instead of learning (missing ones are learned and
+    /// saved there).
+    #[arg(long)]
+    libraries: Option<PathBuf>,
+    /// Print the report as JSON on stdout.
+    #[arg(long)]
+    json: bool,
+    /// Write results.json, results.md, plots and OMPL logs here.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+fn parse_variant(s: &str) -> anyhow::Result<Variant> {
+    Variant::ALL
+        .into_iter()
+        .find(|v| v.name() == s)
+        .with_context(|| {
+            format!(
+                "unknown variant `{s}` (expected full, no-sigma, no-replan or no-variance-filter)"
+            )
+        })
+}
+
+fn load_maps(dir: &Path) -> anyhow::Result<Vec<Map>> {
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("cannot read map directory {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    paths.sort();
+    anyhow::ensure!(!paths.is_empty(), "no *.toml maps in {}", dir.display());
+    paths
+        .iter()
+        .map(|p| Map::load(p).with_context(|| format!("invalid map {}", p.display())))
+        .collect()
+}
+
+pub fn run(a: BenchArgs) -> anyhow::Result<()> {
+    match a.command {
+        BenchCommand::Eval(e) => eval(e),
+    }
+}
+
+fn eval(a: EvalArgs) -> anyhow::Result<()> {
+    let variants: Vec<Variant> = a
+        .variants
+        .iter()
+        .map(|s| parse_variant(s))
+        .collect::<anyhow::Result<_>>()?;
+    anyhow::ensure!(!variants.is_empty(), "--variants is empty");
+    let maps = load_maps(&a.maps)?;
+    let jobs = a
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, std::num::NonZero::get));
+    anyhow::ensure!(jobs >= 1, "--jobs must be at least 1");
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .context("cannot start worker threads")?;
+    let started = Instant::now();
+    let sim = SimConfig::default();
+    let explore = ExploreConfig {
+        replays: a.replays,
+        ..ExploreConfig::default()
+    };
+
+    let mut subjects = Vec::new();
+    for (i, name) in a.objects.iter().enumerate() {
+        let spec = ObjectSpec::resolve(name).with_context(|| format!("unknown object `{name}`"))?;
+        let cached = a
+            .libraries
+            .as_ref()
+            .map(|d| d.join(format!("{}.mcap", spec.name)));
+        let library = match &cached {
+            Some(p) if p.exists() => exp_store::load_library(p)
+                .with_context(|| format!("cannot read library {}", p.display()))?,
+            _ => {
+                let pb = progress::bar(
+                    planned_runs(&explore) as u64,
+                    &format!("learn {}", spec.name),
+                    a.json,
+                );
+                let seed = exp_core::rng::substream_seed(a.seed, 10_000 + i as u64);
+                let (lib, _) = pool.install(|| {
+                    exp_lab::learn::learn(&spec, &sim, &explore, seed, &|n| pb.inc(n as u64))
+                })?;
+                pb.finish_and_clear();
+                if let Some(p) = &cached {
+                    std::fs::create_dir_all(p.parent().unwrap_or(Path::new("."))).ok();
+                    exp_store::save_library(p, &lib)
+                        .with_context(|| format!("cannot save {}", p.display()))?;
+                }
+                lib
+            }
+        };
+        exp_lab::run::check_library(&spec, &library)?;
+        subjects.push(Subject { spec, library });
+    }
+    let learn_secs = started.elapsed().as_secs_f64();
+
+    let cfg = EvalConfig {
+        trials: a.trials,
+        seed: a.seed,
+        variants: variants.clone(),
+        ..EvalConfig::default()
+    };
+    let total = subjects.len() * maps.len() * a.trials * variants.len();
+    let pb = progress::bar(total as u64, "trials", a.json);
+    let results =
+        pool.install(|| exp_lab::eval::evaluate(&subjects, &maps, &cfg, &|| pb.inc(1)))?;
+    pb.finish_and_clear();
+    let eval_secs = started.elapsed().as_secs_f64() - learn_secs;
+    let report = exp_lab::eval::report(&results);
+
+    let mut top = serde_json::to_value(&report)?;
+    top["seed"] = a.seed.into();
+    top["jobs"] = jobs.into();
+    top["learn_secs"] = learn_secs.into();
+    top["eval_secs"] = eval_secs.into();
+    top["objects"] = serde_json::to_value(&a.objects)?;
+    top["maps"] = serde_json::to_value(maps.iter().map(|m| m.name.clone()).collect::<Vec<_>>())?;
+
+    if let Some(out) = &a.out {
+        write_outputs(out, &top, &report, &results, &subjects, &maps, a.seed)?;
+    }
+    if a.json {
+        println!("{top}");
+    } else {
+        println!("{}", exp_lab::eval::markdown(&report));
+        println!(
+            "{} trials on {jobs} threads: learning {learn_secs:.1} s, evaluation {eval_secs:.1} s",
+            results.len()
+        );
+    }
+    Ok(())
+}
+
+fn write_outputs(
+    out: &Path,
+    top: &serde_json::Value,
+    report: &exp_lab::eval::Report,
+    results: &[exp_lab::eval::TrialResult],
+    subjects: &[Subject],
+    maps: &[Map],
+    seed: u64,
+) -> anyhow::Result<()> {
+    std::fs::create_dir_all(out.join("ompl"))
+        .with_context(|| format!("cannot create {}", out.display()))?;
+    let write = |name: &str, text: &str| {
+        std::fs::write(out.join(name), text)
+            .with_context(|| format!("cannot write {}", out.join(name).display()))
+    };
+    let mut full = top.clone();
+    full["runs"] = serde_json::to_value(results)?;
+    write("results.json", &serde_json::to_string_pretty(&full)?)?;
+    write("results.md", &exp_lab::eval::markdown(report))?;
+    let host = std::fs::read_to_string("/etc/hostname")
+        .map_or_else(|_| "localhost".to_owned(), |h| h.trim().to_owned());
+    let date = std::env::var("EXP_BENCH_DATE").unwrap_or_else(|_| "unknown".to_owned());
+    for (name, text) in exp_lab::eval::ompl_logs(results, seed, &host, &date) {
+        write(&format!("ompl/{name}"), &text)?;
+    }
+    // Plots.
+    let objects: Vec<String> = subjects.iter().map(|s| s.spec.name.clone()).collect();
+    let map_names: Vec<String> = maps.iter().map(|m| m.name.clone()).collect();
+    let values: Vec<Vec<f64>> = objects
+        .iter()
+        .map(|o| {
+            map_names
+                .iter()
+                .map(|m| {
+                    report
+                        .by_object_map
+                        .get(&format!("{o}/{m}"))
+                        .map_or(0.0, |s| s.success_rate)
+                })
+                .collect()
+        })
+        .collect();
+    let svg = exp_viz::chart::bar_chart(
+        "Success rate by object and map (full method)",
+        "success rate",
+        &map_names,
+        &objects,
+        &values,
+        Some(1.0),
+    );
+    exp_viz::write_svg(&out.join("success.svg"), &svg, true)?;
+    let full: Vec<&exp_lab::eval::TrialResult> = results
+        .iter()
+        .filter(|r| r.variant == Variant::Full)
+        .collect();
+    let times: Vec<f64> = full
+        .iter()
+        .flat_map(|r| r.plan_times_ms.iter().copied())
+        .collect();
+    let hi = times.iter().copied().fold(1.0, f64::max);
+    let svg = exp_viz::chart::histogram(
+        "Planning time per plan (full method)",
+        "milliseconds",
+        &times,
+        0.0,
+        hi,
+        30,
+    );
+    exp_viz::write_svg(&out.join("plan_time.svg"), &svg, true)?;
+    let replans: Vec<f64> = full.iter().map(|r| r.replans as f64).collect();
+    let hi = replans.iter().copied().fold(1.0, f64::max);
+    let svg = exp_viz::chart::histogram(
+        "Re-plans per run (full method)",
+        "re-plans",
+        &replans,
+        -0.5,
+        hi + 0.5,
+        (hi as usize + 1).max(1),
+    );
+    exp_viz::write_svg(&out.join("replans.svg"), &svg, true)?;
+    let variants: Vec<String> = report.by_variant.keys().cloned().collect();
+    let rates = vec![
+        report
+            .by_variant
+            .values()
+            .map(|s| s.success_rate)
+            .collect::<Vec<_>>(),
+    ];
+    let svg = exp_viz::chart::bar_chart(
+        "Success rate by configuration (ablations)",
+        "success rate",
+        &variants,
+        &["all objects and maps".to_owned()],
+        &rates,
+        Some(1.0),
+    );
+    exp_viz::write_svg(&out.join("ablations.svg"), &svg, true)?;
+    Ok(())
+}

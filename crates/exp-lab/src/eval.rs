@@ -1,0 +1,512 @@
+//! The evaluation benchmark (paper, section 3, made rerunnable): for each object a library,
+//! for each map start/goal pairs drawn from a seed, plan and execute with re-planning in
+//! exp-sim, and summarise success, re-plans, pushes, planning time, nodes, collisions and
+//! final errors, with ablations of the method's parts.
+//!
+//! Problems are drawn by [`exp_rrt::draw_problems`]: start and goal poses where the object's
+//! bounding disc plus a margin is clear of obstacles, at least 8 m apart, in the same
+//! connected free region (so the goal is reachable in principle), deterministic in the
+//! seed. Every trial's world and planner seeds derive from `(seed, object, map, trial)` and
+//! not from the order or thread it runs in, so results do not depend on `--jobs`.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+use exp_behave::execute::Event;
+use exp_core::rng::substream_seed;
+use exp_core::{Library, Map};
+use exp_rrt::problems::{Problem, ProblemSpec, draw_problems};
+use exp_sim::ObjectSpec;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::error::Result;
+use crate::run::{RunOptions, run};
+
+/// A configuration of the method, full or with a part switched off.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Variant {
+    /// Everything on: sigma-point checks, variance filter, monitoring and re-planning.
+    Full,
+    /// Collision checks at the mean outcome only, not at the 7 sigma points.
+    NoSigma,
+    /// Execute the first plan blind: no outcome monitoring, no re-planning.
+    NoReplan,
+    /// High-variance experiences kept.
+    NoVarianceFilter,
+}
+
+impl Variant {
+    /// All variants, full first.
+    pub const ALL: [Variant; 4] = [
+        Variant::Full,
+        Variant::NoSigma,
+        Variant::NoReplan,
+        Variant::NoVarianceFilter,
+    ];
+
+    /// The name used in reports.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Variant::Full => "full",
+            Variant::NoSigma => "no-sigma",
+            Variant::NoReplan => "no-replan",
+            Variant::NoVarianceFilter => "no-variance-filter",
+        }
+    }
+
+    fn apply(self, opts: &mut RunOptions) {
+        match self {
+            Variant::Full => {}
+            Variant::NoSigma => opts.planner.check_sigma_points = false,
+            Variant::NoReplan => {
+                opts.execute.monitor = false;
+                opts.execute.max_replans = 0;
+            }
+            Variant::NoVarianceFilter => opts.planner.variance_filter = None,
+        }
+    }
+}
+
+/// What to evaluate.
+#[derive(Debug, Clone)]
+pub struct EvalConfig {
+    /// Start/goal pairs per map.
+    pub trials: usize,
+    /// The seed every problem and world derives from.
+    pub seed: u64,
+    /// Configurations to compare (the full method and ablations).
+    pub variants: Vec<Variant>,
+    /// Base options of every run (simulator, planner, execution).
+    pub base: RunOptions,
+    /// Least start-goal distance, metres (paper setting: 8).
+    pub min_distance_m: f64,
+}
+
+impl Default for EvalConfig {
+    fn default() -> Self {
+        Self {
+            trials: 10,
+            seed: 1,
+            variants: Variant::ALL.to_vec(),
+            base: RunOptions::default(),
+            min_distance_m: 8.0,
+        }
+    }
+}
+
+/// One object with its library.
+#[derive(Debug, Clone)]
+pub struct Subject {
+    /// The simulated object.
+    pub spec: ObjectSpec,
+    /// Its experience library.
+    pub library: Library,
+}
+
+/// One trial's result.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrialResult {
+    /// Object name.
+    pub object: String,
+    /// Map name.
+    pub map: String,
+    /// Trial index within the map.
+    pub trial: usize,
+    /// Configuration.
+    pub variant: Variant,
+    /// Start `[x, y, yaw]`.
+    pub start: [f64; 3],
+    /// Goal `[x, y, yaw]`.
+    pub goal: [f64; 3],
+    /// The object ended within 0.2 m and pi/9 of the goal.
+    pub success: bool,
+    /// Re-plans.
+    pub replans: usize,
+    /// Pushes.
+    pub pushes: usize,
+    /// Object or robot contacts with obstacles or bounds.
+    pub collisions: usize,
+    /// Whether the first plan was found.
+    pub first_plan_found: bool,
+    /// Time of the first plan, milliseconds.
+    pub first_plan_ms: f64,
+    /// Every plan's time, milliseconds.
+    pub plan_times_ms: Vec<f64>,
+    /// Exp-RRT nodes of the first plan.
+    pub first_plan_nodes: usize,
+    /// Distance to the goal at the end, metres.
+    pub final_dist_m: f64,
+    /// Orientation error at the end, radians.
+    pub final_yaw_rad: f64,
+    /// Failure reason, if any.
+    pub failure: Option<String>,
+    /// Simulated seconds.
+    pub sim_secs: f64,
+}
+
+/// Draws the problems of one map for one object.
+#[must_use]
+pub fn problems(map: &Map, subject: &Subject, cfg: &EvalConfig, map_index: usize) -> Vec<Problem> {
+    let spec = ProblemSpec {
+        count: cfg.trials,
+        min_separation_m: cfg.min_distance_m,
+        seed: substream_seed(cfg.seed, map_index as u64),
+        ..ProblemSpec::default()
+    };
+    draw_problems(map, &subject.library.object_footprint, &spec)
+}
+
+/// Runs every (object, map, trial, variant) combination in parallel on the current rayon
+/// pool. `progress` is called once per finished trial. Results come back in a fixed order.
+pub fn evaluate(
+    subjects: &[Subject],
+    maps: &[Map],
+    cfg: &EvalConfig,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Vec<TrialResult>> {
+    let mut jobs = Vec::new();
+    for (si, subject) in subjects.iter().enumerate() {
+        for (mi, map) in maps.iter().enumerate() {
+            for (ti, p) in problems(map, subject, cfg, mi).into_iter().enumerate() {
+                for &variant in &cfg.variants {
+                    jobs.push((si, mi, ti, p, variant));
+                }
+            }
+        }
+    }
+    jobs.par_iter()
+        .map(|&(si, mi, ti, p, variant)| {
+            let subject = &subjects[si];
+            let map = &maps[mi];
+            let mut opts = cfg.base.clone();
+            // Same world for every variant of a trial: the ablations face the same casters.
+            opts.seed = substream_seed(
+                substream_seed(substream_seed(cfg.seed, si as u64), mi as u64 + 1000),
+                ti as u64,
+            );
+            variant.apply(&mut opts);
+            let mut library = subject.library.clone();
+            let out = run(&subject.spec, &mut library, map, p.start, p.goal, &opts)?;
+            progress();
+            let plan_times_ms: Vec<f64> = out
+                .report
+                .events
+                .iter()
+                .filter_map(|e| match e {
+                    Event::Planned { plan_time_ms, .. } => Some(*plan_time_ms),
+                    _ => None,
+                })
+                .collect();
+            let first = out.report.plans.first();
+            Ok(TrialResult {
+                object: subject.spec.name.clone(),
+                map: map.name.clone(),
+                trial: ti,
+                variant,
+                start: p.start.to_array(),
+                goal: p.goal.to_array(),
+                success: out.report.success,
+                replans: out.report.replans,
+                pushes: out.report.pushes,
+                collisions: out.collisions,
+                first_plan_found: first.is_some(),
+                first_plan_ms: plan_times_ms.first().copied().unwrap_or(f64::NAN),
+                first_plan_nodes: first.map_or(0, |p| p.stats.nodes),
+                plan_times_ms,
+                final_dist_m: out.report.final_dist_m,
+                final_yaw_rad: out.report.final_yaw_rad,
+                failure: out.report.failure.as_ref().map(ToString::to_string),
+                sim_secs: out.sim_secs,
+            })
+        })
+        .collect()
+}
+
+/// Aggregates over a set of trials.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    /// Trials.
+    pub trials: usize,
+    /// Fraction that succeeded.
+    pub success_rate: f64,
+    /// Mean re-plans per trial.
+    pub mean_replans: f64,
+    /// Median re-plans per trial.
+    pub median_replans: f64,
+    /// Mean pushes per trial.
+    pub mean_pushes: f64,
+    /// Total collisions.
+    pub collisions: usize,
+    /// Median planning time over every plan made, milliseconds.
+    pub plan_time_ms_p50: f64,
+    /// 95th percentile of planning time, milliseconds.
+    pub plan_time_ms_p95: f64,
+    /// Median nodes of the first plans.
+    pub nodes_p50: f64,
+    /// Median final distance to the goal, metres.
+    pub final_dist_m_p50: f64,
+    /// 95th percentile of the final distance, metres.
+    pub final_dist_m_p95: f64,
+    /// Median final orientation error, radians.
+    pub final_yaw_rad_p50: f64,
+    /// Failure reasons and their counts (the reason's first words).
+    pub failures: BTreeMap<String, usize>,
+}
+
+fn quantile(mut v: Vec<f64>, q: f64) -> f64 {
+    v.retain(|x| x.is_finite());
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let pos = q * (v.len() - 1) as f64;
+    let (lo, hi) = (pos.floor() as usize, pos.ceil() as usize);
+    v[lo] + (v[hi] - v[lo]) * (pos - lo as f64)
+}
+
+/// The failure's kind: its text up to the first colon.
+fn failure_kind(f: &str) -> String {
+    f.split(':').next().unwrap_or(f).trim().to_owned()
+}
+
+/// Summarises trials.
+#[must_use]
+pub fn summarize<'a>(results: impl IntoIterator<Item = &'a TrialResult>) -> Summary {
+    let rs: Vec<&TrialResult> = results.into_iter().collect();
+    let n = rs.len().max(1) as f64;
+    let mut failures = BTreeMap::new();
+    for r in &rs {
+        if let Some(f) = &r.failure {
+            *failures.entry(failure_kind(f)).or_insert(0) += 1;
+        }
+    }
+    Summary {
+        trials: rs.len(),
+        success_rate: rs.iter().filter(|r| r.success).count() as f64 / n,
+        mean_replans: rs.iter().map(|r| r.replans as f64).sum::<f64>() / n,
+        median_replans: quantile(rs.iter().map(|r| r.replans as f64).collect(), 0.5),
+        mean_pushes: rs.iter().map(|r| r.pushes as f64).sum::<f64>() / n,
+        collisions: rs.iter().map(|r| r.collisions).sum(),
+        plan_time_ms_p50: quantile(
+            rs.iter()
+                .flat_map(|r| r.plan_times_ms.iter().copied())
+                .collect(),
+            0.5,
+        ),
+        plan_time_ms_p95: quantile(
+            rs.iter()
+                .flat_map(|r| r.plan_times_ms.iter().copied())
+                .collect(),
+            0.95,
+        ),
+        nodes_p50: quantile(
+            rs.iter()
+                .filter(|r| r.first_plan_found)
+                .map(|r| r.first_plan_nodes as f64)
+                .collect(),
+            0.5,
+        ),
+        final_dist_m_p50: quantile(rs.iter().map(|r| r.final_dist_m).collect(), 0.5),
+        final_dist_m_p95: quantile(rs.iter().map(|r| r.final_dist_m).collect(), 0.95),
+        final_yaw_rad_p50: quantile(rs.iter().map(|r| r.final_yaw_rad).collect(), 0.5),
+        failures,
+    }
+}
+
+/// The benchmark report: the full method overall, by object and by map, and each variant.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    /// Trials of the full method.
+    pub trials: usize,
+    /// Success rate of the full method.
+    pub success_rate: f64,
+    /// Mean re-plans of the full method.
+    pub mean_replans: f64,
+    /// Collisions of the full method.
+    pub collisions: usize,
+    /// Median plan time of the full method, milliseconds.
+    pub plan_time_ms_p50: f64,
+    /// 95th percentile plan time of the full method, milliseconds.
+    pub plan_time_ms_p95: f64,
+    /// The full method's summary.
+    pub overall: Summary,
+    /// The full method by object.
+    pub by_object: BTreeMap<String, Summary>,
+    /// The full method by map.
+    pub by_map: BTreeMap<String, Summary>,
+    /// The full method by object and map (`object/map`).
+    pub by_object_map: BTreeMap<String, Summary>,
+    /// Every variant over all trials (ablations).
+    pub by_variant: BTreeMap<String, Summary>,
+}
+
+/// Builds the report from all trials.
+#[must_use]
+pub fn report(results: &[TrialResult]) -> Report {
+    let full: Vec<&TrialResult> = results
+        .iter()
+        .filter(|r| r.variant == Variant::Full)
+        .collect();
+    let group = |key: &dyn Fn(&TrialResult) -> String, rs: &[&TrialResult]| {
+        let mut m: BTreeMap<String, Vec<&TrialResult>> = BTreeMap::new();
+        for r in rs {
+            m.entry(key(r)).or_default().push(r);
+        }
+        m.into_iter()
+            .map(|(k, v)| (k, summarize(v)))
+            .collect::<BTreeMap<_, _>>()
+    };
+    let all: Vec<&TrialResult> = results.iter().collect();
+    let overall = summarize(full.iter().copied());
+    Report {
+        trials: overall.trials,
+        success_rate: overall.success_rate,
+        mean_replans: overall.mean_replans,
+        collisions: overall.collisions,
+        plan_time_ms_p50: overall.plan_time_ms_p50,
+        plan_time_ms_p95: overall.plan_time_ms_p95,
+        by_object: group(&|r| r.object.clone(), &full),
+        by_map: group(&|r| r.map.clone(), &full),
+        by_object_map: group(&|r| format!("{}/{}", r.object, r.map), &full),
+        by_variant: group(&|r| r.variant.name().to_owned(), &all),
+        overall,
+    }
+}
+
+/// The report as Markdown tables.
+#[must_use]
+pub fn markdown(rep: &Report) -> String {
+    let mut s = String::new();
+    let header = "| | trials | success | mean re-plans | median re-plans | pushes/run | collisions | plan ms p50 | plan ms p95 | nodes p50 | final dist p50 / p95 (m) | final yaw p50 (deg) |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    let row = |s: &mut String, name: &str, x: &Summary| {
+        let _ = writeln!(
+            s,
+            "| {name} | {} | {:.1}% | {:.2} | {:.1} | {:.1} | {} | {:.2} | {:.1} | {:.0} | {:.3} / {:.3} | {:.1} |",
+            x.trials,
+            100.0 * x.success_rate,
+            x.mean_replans,
+            x.median_replans,
+            x.mean_pushes,
+            x.collisions,
+            x.plan_time_ms_p50,
+            x.plan_time_ms_p95,
+            x.nodes_p50,
+            x.final_dist_m_p50,
+            x.final_dist_m_p95,
+            x.final_yaw_rad_p50.to_degrees()
+        );
+    };
+    s.push_str("### Full method, by object\n\n");
+    s.push_str(header);
+    for (k, v) in &rep.by_object {
+        row(&mut s, k, v);
+    }
+    row(&mut s, "**all**", &rep.overall);
+    s.push_str("\n### Full method, by map\n\n");
+    s.push_str(header);
+    for (k, v) in &rep.by_map {
+        row(&mut s, k, v);
+    }
+    s.push_str("\n### Ablations (all objects and maps)\n\n");
+    s.push_str(header);
+    for (k, v) in &rep.by_variant {
+        row(&mut s, k, v);
+    }
+    s.push_str("\n### Failure reasons (full method)\n\n");
+    if rep.overall.failures.is_empty() {
+        s.push_str("none\n");
+    }
+    for (k, v) in &rep.overall.failures {
+        let _ = writeln!(s, "- {k}: {v}");
+    }
+    s
+}
+
+/// Per-run results in OMPL's benchmark log format (the one `ompl_benchmark_statistics.py`
+/// turns into a Planner Arena database): one experiment per object and map, one "planner"
+/// per variant, one run per trial.
+#[must_use]
+pub fn ompl_logs(
+    results: &[TrialResult],
+    seed: u64,
+    host: &str,
+    date: &str,
+) -> BTreeMap<String, String> {
+    let mut by_exp: BTreeMap<(String, String), BTreeMap<Variant, Vec<&TrialResult>>> =
+        BTreeMap::new();
+    for r in results {
+        by_exp
+            .entry((r.object.clone(), r.map.clone()))
+            .or_default()
+            .entry(r.variant)
+            .or_default()
+            .push(r);
+    }
+    let mut out = BTreeMap::new();
+    for ((object, map), variants) in by_exp {
+        let runs = variants.values().map(Vec::len).max().unwrap_or(0);
+        let total: f64 = variants
+            .values()
+            .flatten()
+            .map(|r| r.plan_times_ms.iter().sum::<f64>() / 1e3)
+            .sum();
+        let mut s = String::new();
+        let _ = writeln!(s, "exp-push version {}", env!("CARGO_PKG_VERSION"));
+        let _ = writeln!(s, "Experiment exp-rrt_{object}_{map}");
+        let _ = writeln!(s, "Running on {host}");
+        let _ = writeln!(s, "Starting at {date}");
+        let _ = writeln!(
+            s,
+            "<<<|\nExp-RRT push planning of the {object} in the {map} map, executed in exp-sim with re-planning\n|>>>"
+        );
+        let _ = writeln!(s, "<<<|\n2 cores\n|>>>");
+        let _ = writeln!(s, "{seed} is the random seed");
+        let _ = writeln!(s, "0 seconds per run");
+        let _ = writeln!(s, "0 MB per run");
+        let _ = writeln!(s, "{runs} runs per planner");
+        let _ = writeln!(s, "{total:.6} seconds spent to collect the data");
+        let _ = writeln!(s, "0 enum types");
+        let _ = writeln!(s, "{} planners", variants.len());
+        for (variant, rs) in variants {
+            let _ = writeln!(s, "exp-rrt_{}", variant.name());
+            let _ = writeln!(s, "0 common properties");
+            let props = [
+                "collisions INTEGER",
+                "final distance REAL",
+                "graph states INTEGER",
+                "plan time total REAL",
+                "pushes INTEGER",
+                "replans INTEGER",
+                "solved BOOLEAN",
+                "success BOOLEAN",
+                "time REAL",
+            ];
+            let _ = writeln!(s, "{} properties for each run", props.len());
+            for p in props {
+                let _ = writeln!(s, "{p}");
+            }
+            let _ = writeln!(s, "{} runs", rs.len());
+            for r in rs {
+                let _ = writeln!(
+                    s,
+                    "{}; {:.6}; {}; {:.6}; {}; {}; {}; {}; {:.6}; ",
+                    r.collisions,
+                    r.final_dist_m,
+                    r.first_plan_nodes,
+                    r.plan_times_ms.iter().sum::<f64>() / 1e3,
+                    r.pushes,
+                    r.replans,
+                    u8::from(r.first_plan_found),
+                    u8::from(r.success),
+                    r.first_plan_ms / 1e3,
+                );
+            }
+            s.push_str(".\n");
+        }
+        out.insert(format!("{object}_{map}.log"), s);
+    }
+    out
+}
