@@ -99,11 +99,11 @@ fn load_maps(dir: &Path) -> anyhow::Result<Vec<Map>> {
 
 pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     match a.command {
-        BenchCommand::Eval(e) => eval(e),
+        BenchCommand::Eval(e) => eval(&e),
     }
 }
 
-fn eval(a: EvalArgs) -> anyhow::Result<()> {
+fn eval(a: &EvalArgs) -> anyhow::Result<()> {
     let variants: Vec<Variant> = a
         .variants
         .iter()

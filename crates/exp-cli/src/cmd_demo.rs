@@ -33,26 +33,31 @@ pub struct DemoArgs {
     json: bool,
 }
 
-pub fn run(a: DemoArgs) -> anyhow::Result<()> {
+/// The shipped library given with `--library`, or one learned with the default settings.
+fn demo_library(
+    a: &DemoArgs,
+    spec: &ObjectSpec,
+) -> anyhow::Result<(exp_core::Library, Option<exp_behave::explore::Exploration>)> {
+    if let Some(path) = &a.library {
+        let lib = exp_store::load_library(path)
+            .with_context(|| format!("cannot read library {}", path.display()))?;
+        return Ok((lib, None));
+    }
+    let cfg = ExploreConfig::default();
+    let pb = progress::bar(planned_runs(&cfg) as u64, "learning", a.json);
+    let (lib, ex) = exp_lab::learn::learn(spec, &SimConfig::default(), &cfg, a.seed, &|n| {
+        pb.inc(n as u64);
+    })?;
+    pb.finish_and_clear();
+    Ok((lib, Some(ex)))
+}
+
+pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
     let spec = ObjectSpec::resolve(demo::OBJECT)?;
     let map = demo::office_map()?;
     let (start, goal) = demo::start_goal();
     let t0 = Instant::now();
-    let (mut library, learned) = if let Some(path) = &a.library {
-        (
-            exp_store::load_library(path)
-                .with_context(|| format!("cannot read library {}", path.display()))?,
-            None,
-        )
-    } else {
-        let cfg = ExploreConfig::default();
-        let pb = progress::bar(planned_runs(&cfg) as u64, "learning", a.json);
-        let (lib, ex) = exp_lab::learn::learn(&spec, &SimConfig::default(), &cfg, a.seed, &|n| {
-            pb.inc(n as u64)
-        })?;
-        pb.finish_and_clear();
-        (lib, Some(ex))
-    };
+    let (mut library, learned) = demo_library(a, &spec)?;
     let learn_secs = t0.elapsed().as_secs_f64();
     let opts = RunOptions {
         seed: a.seed,

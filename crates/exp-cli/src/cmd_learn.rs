@@ -40,7 +40,7 @@ pub struct LearnArgs {
     json: bool,
 }
 
-pub fn run(a: LearnArgs) -> anyhow::Result<()> {
+pub fn run(a: &LearnArgs) -> anyhow::Result<()> {
     let spec =
         ObjectSpec::resolve(&a.object).with_context(|| format!("unknown object `{}`", a.object))?;
     anyhow::ensure!(a.replays >= 1, "--replays must be at least 1");

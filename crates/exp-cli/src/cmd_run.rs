@@ -49,7 +49,7 @@ pub struct RunArgs {
     learn: bool,
 }
 
-pub fn run(a: RunArgs) -> anyhow::Result<()> {
+pub fn run(a: &RunArgs) -> anyhow::Result<()> {
     let spec =
         ObjectSpec::resolve(&a.object).with_context(|| format!("unknown object `{}`", a.object))?;
     let mut library = exp_store::load_library(&a.library)

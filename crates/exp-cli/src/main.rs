@@ -57,9 +57,9 @@ enum Command {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Demo(a) => cmd_demo::run(a),
-        Command::Learn(a) => cmd_learn::run(a),
-        Command::Run(a) => cmd_run::run(a),
+        Command::Demo(a) => cmd_demo::run(&a),
+        Command::Learn(a) => cmd_learn::run(&a),
+        Command::Run(a) => cmd_run::run(&a),
         Command::Bench(a) => cmd_bench::run(a),
         Command::Map(a) => cmd_map::run(a),
         Command::Sim(a) => cmd_sim::run(a),
