@@ -99,7 +99,13 @@ fn a_crash_at_any_step_leaves_the_old_or_the_new_library() {
         }
     }
     assert!(steps_seen.contains(&Step::CreateTemp));
-    assert!(steps_seen.iter().filter(|s| matches!(s, Step::Write(_))).count() >= 4);
+    assert!(
+        steps_seen
+            .iter()
+            .filter(|s| matches!(s, Step::Write(_)))
+            .count()
+            >= 4
+    );
     assert!(steps_seen.contains(&Step::SyncFile));
     assert!(steps_seen.contains(&Step::Rename));
     assert!(steps_seen.contains(&Step::SyncDir));
@@ -110,7 +116,10 @@ fn a_crash_at_any_step_leaves_the_old_or_the_new_library() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .filter(|n| n != "lib.mcap")
         .collect();
-    assert!(leftovers.iter().all(|n| n.starts_with(".lib.mcap.tmp-")), "{leftovers:?}");
+    assert!(
+        leftovers.iter().all(|n| n.starts_with(".lib.mcap.tmp-")),
+        "{leftovers:?}"
+    );
 }
 
 #[test]

@@ -50,7 +50,7 @@ pub enum Error {
         part: String,
         /// The MCAP crate's error.
         #[source]
-        source: mcap::McapError,
+        source: Box<mcap::McapError>,
     },
     /// A section's CRC-32 does not match its bytes: the file was damaged after writing.
     #[error(
@@ -95,7 +95,8 @@ pub enum Error {
     /// A valid MCAP file that is not an experience library (a robot log, say).
     #[error(
         "{path}: not an experience library (profile {profile:?}, no `exp-library` metadata); \
-         its topics: {}", TopicList(topics)
+         its topics: {}",
+        TopicList(topics)
     )]
     NotALibrary {
         /// The file.
@@ -168,7 +169,7 @@ pub enum Error {
         id: u32,
         /// What exp-core rejected.
         #[source]
-        source: exp_core::Error,
+        source: Box<exp_core::Error>,
     },
     /// An experience record whose stored derived covariance disagrees with its M2.
     #[error(
@@ -199,7 +200,7 @@ pub enum Error {
         path: PathBuf,
         /// What exp-core rejected.
         #[source]
-        source: exp_core::Error,
+        source: Box<exp_core::Error>,
     },
     /// Writing MCAP failed (the bytes go to memory first, so this is not an OS error).
     #[error("{path}: cannot write MCAP: {source}")]
@@ -208,7 +209,7 @@ pub enum Error {
         path: PathBuf,
         /// The MCAP crate's error.
         #[source]
-        source: mcap::McapError,
+        source: Box<mcap::McapError>,
     },
     /// An experience could not be encoded (a value bincode cannot represent).
     #[error("cannot encode experience {id}: {source}")]
@@ -223,7 +224,8 @@ pub enum Error {
     // ---- log import -----------------------------------------------------------------
     /// A topic the import needs is not in the log.
     #[error(
-        "{path}: no topic {topic:?} for the {role}; the file's topics: {}", TopicList(available)
+        "{path}: no topic {topic:?} for the {role}; the file's topics: {}",
+        TopicList(available)
     )]
     TopicNotFound {
         /// The log file.
@@ -238,7 +240,8 @@ pub enum Error {
     /// A topic exists but carries a type the import cannot use for its role.
     #[error(
         "{path}: topic {topic:?} has type {schema:?} ({encoding}), which cannot be the {role} \
-         (supported: {supported}); the file's topics: {}", TopicList(available)
+         (supported: {supported}); the file's topics: {}",
+        TopicList(available)
     )]
     UnsupportedTopicType {
         /// The log file.
@@ -319,7 +322,7 @@ pub enum Error {
         what: &'static str,
         /// The problem.
         #[source]
-        source: exp_core::Error,
+        source: Box<exp_core::Error>,
     },
     /// A channel id passed to [`crate::log::FoxgloveLogWriter::json_message`] that the
     /// writer did not create.
@@ -386,7 +389,11 @@ impl fmt::Display for TopicInfo {
         if self.schema.is_empty() {
             write!(f, "{} ({})", self.topic, self.message_encoding)
         } else {
-            write!(f, "{} ({}, {})", self.topic, self.schema, self.message_encoding)
+            write!(
+                f,
+                "{} ({}, {})",
+                self.topic, self.schema, self.message_encoding
+            )
         }
     }
 }
@@ -411,7 +418,10 @@ impl fmt::Display for TopicList<'_> {
 /// `Result` with [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
-pub(crate) fn io_err(path: &std::path::Path, op: &'static str) -> impl FnOnce(std::io::Error) -> Error {
+pub(crate) fn io_err(
+    path: &std::path::Path,
+    op: &'static str,
+) -> impl FnOnce(std::io::Error) -> Error {
     let path = path.to_path_buf();
     move |source| Error::Io { path, op, source }
 }

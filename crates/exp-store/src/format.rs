@@ -211,7 +211,10 @@ fn pose_from_record<A, B>(v: [f64; 4], what: &'static str) -> exp_core::Result<S
     if (norm - 1.0).abs() > 1e-9 {
         return Err(exp_core::Error::Invalid {
             what: what.to_owned(),
-            reason: format!("rotation (cos, sin) = ({}, {}) is not a unit vector", v[2], v[3]),
+            reason: format!(
+                "rotation (cos, sin) = ({}, {}) is not a unit vector",
+                v[2], v[3]
+            ),
         });
     }
     let rot = Unit::new_unchecked(Complex::new(v[2], v[3]));
@@ -349,11 +352,11 @@ impl ExperienceRecord {
 pub fn encode_library(path: &Path, lib: &Library) -> Result<Vec<u8>> {
     lib.validate().map_err(|source| Error::InvalidLibrary {
         path: path.to_path_buf(),
-        source,
+        source: Box::new(source),
     })?;
     let mcap_err = |source| Error::McapWrite {
         path: path.to_path_buf(),
-        source,
+        source: Box::new(source),
     };
     let options = mcap::WriteOptions::new()
         .profile(PROFILE)
@@ -523,7 +526,7 @@ pub fn decode_library_with(
         move |source| Error::Mcap {
             path: path.to_path_buf(),
             part,
-            source,
+            source: Box::new(source),
         }
     };
     let header = match mcap::read::LinearReader::new(bytes)
@@ -635,7 +638,7 @@ pub fn decode_library_with(
             path: p(),
             problem: format!(
                 "{TOPIC:?} has schema {:?} and encoding {:?}, expected {SCHEMA_NAME:?} and {ENCODING:?}",
-                channel.schema.as_ref().map(|s| s.name.as_str()).unwrap_or(""),
+                channel.schema.as_ref().map_or("", |s| s.name.as_str()),
                 channel.message_encoding
             ),
         });
@@ -659,7 +662,8 @@ pub fn decode_library_with(
         } else {
             chunk.compression.clone()
         });
-        let buf = mcapio::decompress_chunk(&chunk, data, MAX_CHUNK_BYTES, opts.verify_crcs).map_err(chunk_err)?;
+        let buf = mcapio::decompress_chunk(&chunk, data, MAX_CHUNK_BYTES, opts.verify_crcs)
+            .map_err(chunk_err)?;
         for rec in mcapio::chunk_records(&buf) {
             let rec = rec.map_err(|e| chunk_err(e.into()))?;
             let records::Record::Message { header, data } = rec else {
@@ -670,12 +674,13 @@ pub fn decode_library_with(
             }
             let index = experiences.len();
             let (rec, used): (ExperienceRecord, usize) =
-                bincode::serde::decode_from_slice(&data, bincode_config())
-                    .map_err(|source| Error::BadRecord {
+                bincode::serde::decode_from_slice(&data, bincode_config()).map_err(|source| {
+                    Error::BadRecord {
                         path: p(),
                         index,
                         source,
-                    })?;
+                    }
+                })?;
             if used != data.len() && !allow_trailing {
                 return Err(Error::BadRecord {
                     path: p(),
@@ -690,13 +695,13 @@ pub fn decode_library_with(
                 path: p(),
                 index,
                 id: rec.id,
-                source,
+                source: Box::new(source),
             })?;
             let stored = rows_to_mat(&rec.covariance);
             let derived = e.outcome.covariance();
             let difference = (stored - derived).abs().max();
             let scale = derived.abs().max().max(1e-300);
-            if !(difference <= 1e-9 * scale) && difference != 0.0 {
+            if difference.is_nan() || (difference > 1e-9 * scale && difference != 0.0) {
                 return Err(Error::CovarianceMismatch {
                     path: p(),
                     id: e.id,
@@ -723,7 +728,7 @@ pub fn decode_library_with(
     };
     lib.validate().map_err(|source| Error::InvalidLibrary {
         path: p(),
-        source,
+        source: Box::new(source),
     })?;
     let info = FileInfo {
         format: format.to_owned(),
@@ -751,7 +756,11 @@ pub fn summary_topics(summary: &mcap::Summary) -> Vec<TopicInfo> {
         .values()
         .map(|c| TopicInfo {
             topic: c.topic.clone(),
-            schema: c.schema.as_ref().map(|s| s.name.clone()).unwrap_or_default(),
+            schema: c
+                .schema
+                .as_ref()
+                .map(|s| s.name.clone())
+                .unwrap_or_default(),
             message_encoding: c.message_encoding.clone(),
         })
         .collect();

@@ -192,7 +192,14 @@ mod tests {
         }
         let v: serde_json::Value = serde_json::from_str(SCENE_UPDATE).unwrap();
         let entity = &v["properties"]["entities"]["items"]["properties"];
-        for prim in ["cubes", "spheres", "cylinders", "lines", "triangles", "texts"] {
+        for prim in [
+            "cubes",
+            "spheres",
+            "cylinders",
+            "lines",
+            "triangles",
+            "texts",
+        ] {
             assert_eq!(entity[prim]["type"], "array", "{prim}");
         }
         assert_eq!(

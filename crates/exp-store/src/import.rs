@@ -251,9 +251,10 @@ pub fn import_log_into(
     let mut warnings = streams.warnings.clone();
     let library = start_library(path, opts, &streams.log_meta, base)?;
     let log_start_ns = streams.first_log_time;
-    let file_name = path
-        .file_name()
-        .map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
+    let file_name = path.file_name().map_or_else(
+        || path.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    );
 
     let mut grid = resample(path, &streams, opts, &mut warnings)?;
     let pushes = segment(&mut grid, opts);
@@ -312,7 +313,7 @@ pub fn import_log_into(
         .map_err(|source| Error::BadLogValue {
             path: path.to_path_buf(),
             what: "push sequence",
-            source,
+            source: Box::new(source),
         })?;
         candidates.push((ts, te, sequence));
     }
@@ -324,7 +325,10 @@ pub fn import_log_into(
         topics: streams.reports.clone(),
         dt_secs: opts.dt_secs,
         log_start_ns,
-        duration_secs: grid.times.last().map_or(0.0, |t| (t - grid.times[0]) as f64 * 1e-9),
+        duration_secs: grid
+            .times
+            .last()
+            .map_or(0.0, |t| (t - grid.times[0]) as f64 * 1e-9),
         pushes_found: pushes.len(),
         experiences_written: written,
         experiences_new: new,
@@ -375,7 +379,7 @@ fn ros_type(name: &str) -> String {
 }
 
 fn pose_type(ch: &mcap::Channel<'_>) -> Option<PoseType> {
-    let name = ch.schema.as_ref().map(|s| s.name.as_str()).unwrap_or("");
+    let name = ch.schema.as_ref().map_or("", |s| s.name.as_str());
     match ch.message_encoding.as_str() {
         "cdr" => match ros_type(name).as_str() {
             "nav_msgs/Odometry" => Some(PoseType::Odometry),
@@ -390,7 +394,7 @@ fn pose_type(ch: &mcap::Channel<'_>) -> Option<PoseType> {
 
 fn command_type(ch: &mcap::Channel<'_>) -> Option<CommandType> {
     let schema = ch.schema.as_ref();
-    let name = schema.map(|s| s.name.as_str()).unwrap_or("");
+    let name = schema.map_or("", |s| s.name.as_str());
     match ch.message_encoding.as_str() {
         "cdr" => match ros_type(name).as_str() {
             "geometry_msgs/Twist" => Some(CommandType::Twist),
@@ -595,7 +599,7 @@ fn read_streams(path: &Path, bytes: &[u8], topics: &LogTopics) -> Result<Streams
         move |source| Error::Mcap {
             path: path.to_path_buf(),
             part,
-            source,
+            source: Box::new(source),
         }
     };
     // A complete file has a summary; a truncated recording (the robot lost power) is read
@@ -687,20 +691,17 @@ fn read_streams(path: &Path, bytes: &[u8], topics: &LogTopics) -> Result<Streams
                       seen: &mut BTreeMap<u16, TopicInfo>|
      -> Result<()> {
         first_log_time = first_log_time.min(m.log_time);
-        if !seen.contains_key(&m.channel.id) {
-            seen.insert(
-                m.channel.id,
-                TopicInfo {
-                    topic: m.channel.topic.clone(),
-                    schema: m
-                        .channel
-                        .schema
-                        .as_ref()
-                        .map(|s| s.name.clone())
-                        .unwrap_or_default(),
-                    message_encoding: m.channel.message_encoding.clone(),
-                },
-            );
+        if let std::collections::btree_map::Entry::Vacant(slot) = seen.entry(m.channel.id) {
+            slot.insert(TopicInfo {
+                topic: m.channel.topic.clone(),
+                schema: m
+                    .channel
+                    .schema
+                    .as_ref()
+                    .map(|s| s.name.clone())
+                    .unwrap_or_default(),
+                message_encoding: m.channel.message_encoding.clone(),
+            });
             if summary.is_none() {
                 let snapshot: Vec<TopicInfo> = seen.values().cloned().collect();
                 let ds = resolve(&m.channel, &|| snapshot.clone())?;
@@ -759,8 +760,8 @@ fn read_streams(path: &Path, bytes: &[u8], topics: &LogTopics) -> Result<Streams
             let chunk_err = |e: mcapio::ChunkError| e.into_error(path, ci, MAX_LOG_CHUNK_BYTES);
             let (chunk, data) =
                 mcapio::indexed_chunk(bytes, index, bytes.len()).map_err(chunk_err)?;
-            let buf =
-                mcapio::decompress_chunk(&chunk, data, MAX_LOG_CHUNK_BYTES, true).map_err(chunk_err)?;
+            let buf = mcapio::decompress_chunk(&chunk, data, MAX_LOG_CHUNK_BYTES, true)
+                .map_err(chunk_err)?;
             for rec in mcapio::chunk_records(&buf) {
                 let rec = rec.map_err(|e| chunk_err(e.into()))?;
                 let mcap::records::Record::Message { header, data } = rec else {
@@ -792,10 +793,9 @@ fn read_streams(path: &Path, bytes: &[u8], topics: &LogTopics) -> Result<Streams
                     .offset
                     .checked_add(idx.length)
                     .is_some_and(|e| e <= bytes.len() as u64)
+                && let Ok(m) = mcap::read::metadata(bytes, idx)
             {
-                if let Ok(m) = mcap::read::metadata(bytes, idx) {
-                    log_meta = m.metadata;
-                }
+                log_meta = m.metadata;
             }
         }
     } else {
@@ -903,10 +903,7 @@ fn start_library(
         })?;
         Ok(Some(fp))
     };
-    let object = opts
-        .object
-        .clone()
-        .or_else(|| meta.get("object").cloned());
+    let object = opts.object.clone().or_else(|| meta.get("object").cloned());
     if let Some(lib) = base {
         if let Some(o) = object.filter(|o| *o != lib.object) {
             return Err(Error::ObjectMismatch {
@@ -935,7 +932,7 @@ fn start_library(
     let lib = Library::new(object, object_footprint, robot_footprint);
     lib.validate().map_err(|source| Error::InvalidLibrary {
         path: path.to_path_buf(),
-        source,
+        source: Box::new(source),
     })?;
     Ok(lib)
 }
@@ -1187,14 +1184,15 @@ fn segment(grid: &mut Grid, opts: &ImportOptions) -> Vec<Push> {
             });
         }
     }
-    if let Some(&(_, last)) = rests.last() {
-        if last < n - 1 && moved(last, n - 1) {
-            pushes.push(Push {
-                start: last,
-                end: n - 1,
-                problem: Some(PushProblem::AtEnd),
-            });
-        }
+    if let Some(&(_, last)) = rests.last()
+        && last < n - 1
+        && moved(last, n - 1)
+    {
+        pushes.push(Push {
+            start: last,
+            end: n - 1,
+            problem: Some(PushProblem::AtEnd),
+        });
     }
     pushes
 }
@@ -1217,12 +1215,11 @@ fn is_repeat(a: &Sequence, b: &Sequence, opts: &ImportOptions) -> bool {
     }
     let ca: Vec<Action> = a.actions().collect();
     let cb: Vec<Action> = b.actions().collect();
-    (-2i64..=2).any(|shift| {
+    (-2isize..=2).any(|shift| {
         let mut worst: f64 = 0.0;
         let mut compared = 0;
         for (i, x) in ca.iter().enumerate() {
-            let j = i as i64 + shift;
-            if let Some(y) = usize::try_from(j).ok().and_then(|j| cb.get(j)) {
+            if let Some(y) = i.checked_add_signed(shift).and_then(|j| cb.get(j)) {
                 worst = worst.max(x.max_abs_diff(y));
                 compared += 1;
             }

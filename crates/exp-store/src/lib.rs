@@ -6,7 +6,7 @@
 //! - [`save_library`] / [`load_library`]: one MCAP file per object library (chunked, zstd,
 //!   indexed, with a summary), written crash-safely and read with one indexed pass. Bad
 //!   files get an [`Error`] that names the file and the problem. The layout is documented
-//!   in [`format`]; stock MCAP tools (the official Python `mcap` reader, the `mcap` CLI)
+//!   in [`format`](mod@format); stock MCAP tools (the official Python `mcap` reader, the `mcap` CLI)
 //!   read every record.
 //! - [`import_log`]: a ROS 2 bag (rosbag2 MCAP, CDR) or a Foxglove JSON MCAP log of a
 //!   person or a simulator pushing an object becomes a library: poses resampled to a fixed
@@ -44,6 +44,10 @@
 //! assert!(err.to_string().contains("chair.mcap: not an MCAP file"));
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
+
+// Errors carry the file, the topic and the file's topic list so that the message is useful;
+// they are returned on cold paths next to file I/O, where a 170-byte `Result` costs nothing.
+#![allow(clippy::result_large_err)]
 
 mod atomic;
 mod error;

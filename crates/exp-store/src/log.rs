@@ -118,7 +118,7 @@ impl FoxgloveLogWriter {
             .map_err(io_err(&tmp, "create a temporary file"))?;
         let mcap_err = |source| Error::McapWrite {
             path: path.to_path_buf(),
-            source,
+            source: Box::new(source),
         };
         let result = (|| {
             let mut w = mcap::WriteOptions::new()
@@ -194,7 +194,10 @@ impl FoxgloveLogWriter {
                 },
                 data,
             )
-            .map_err(|source| Error::McapWrite { path, source })
+            .map_err(|source| Error::McapWrite {
+                path,
+                source: Box::new(source),
+            })
     }
 
     fn write_json(&mut self, channel: u16, t_ns: u64, value: &serde_json::Value) -> Result<()> {
@@ -208,7 +211,7 @@ impl FoxgloveLogWriter {
             .map_err(|source| Error::BadLogValue {
                 path: self.path.clone(),
                 what,
-                source,
+                source: Box::new(source),
             })
     }
 
@@ -231,7 +234,7 @@ impl FoxgloveLogWriter {
         Action::new(action.vx, action.vy, action.vtheta).map_err(|source| Error::BadLogValue {
             path: self.path.clone(),
             what: "command",
-            source,
+            source: Box::new(source),
         })?;
         let v = json!({
             "linear": { "x": action.vx, "y": action.vy, "z": 0.0 },
@@ -261,7 +264,10 @@ impl FoxgloveLogWriter {
                 name: LOG_METADATA_NAME.to_owned(),
                 metadata,
             })
-            .map_err(|source| Error::McapWrite { path, source })
+            .map_err(|source| Error::McapWrite {
+                path,
+                source: Box::new(source),
+            })
     }
 
     /// Adds a JSON channel on `topic` with a JSON Schema (for example
@@ -275,11 +281,15 @@ impl FoxgloveLogWriter {
         let path = self.path.clone();
         let mcap_err = |source| Error::McapWrite {
             path: path.clone(),
-            source,
+            source: Box::new(source),
         };
         let w = self.writer();
         let schema = w
-            .add_schema(schema_name, foxglove::SCHEMA_ENCODING, json_schema.as_bytes())
+            .add_schema(
+                schema_name,
+                foxglove::SCHEMA_ENCODING,
+                json_schema.as_bytes(),
+            )
             .map_err(&mcap_err)?;
         let id = w
             .add_channel(schema, topic, foxglove::MESSAGE_ENCODING, &BTreeMap::new())
@@ -320,7 +330,7 @@ impl FoxgloveLogWriter {
 fn finish_file(mut w: mcap::Writer<BufWriter<File>>, path: &Path, tmp: &Path) -> Result<()> {
     w.finish().map_err(|source| Error::McapWrite {
         path: path.to_path_buf(),
-        source,
+        source: Box::new(source),
     })?;
     let file = w.into_inner().into_inner().map_err(|e| Error::Io {
         path: tmp.to_path_buf(),

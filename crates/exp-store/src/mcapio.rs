@@ -26,7 +26,12 @@ pub(crate) enum ChunkError {
 
 impl ChunkError {
     /// The crate error for chunk `chunk` of `path`.
-    pub(crate) fn into_error(self, path: &std::path::Path, chunk: usize, limit: u64) -> crate::Error {
+    pub(crate) fn into_error(
+        self,
+        path: &std::path::Path,
+        chunk: usize,
+        limit: u64,
+    ) -> crate::Error {
         let path = path.to_path_buf();
         match self {
             Self::BadIndex => crate::Error::BadIndex {
@@ -42,7 +47,7 @@ impl ChunkError {
             Self::Mcap(source) => crate::Error::Mcap {
                 path,
                 part: format!("chunk {chunk}"),
-                source,
+                source: Box::new(source),
             },
         }
     }
@@ -141,9 +146,13 @@ pub(crate) fn for_each_linear_message<E>(
             }
             Record::Channel(c) => channels.add_channel(c)?,
             Record::Message { header, data } => {
-                let channel: Arc<mcap::Channel<'static>> = channels
-                    .get(header.channel_id)
-                    .ok_or(McapError::UnknownChannel(header.sequence, header.channel_id))?;
+                let channel: Arc<mcap::Channel<'static>> =
+                    channels
+                        .get(header.channel_id)
+                        .ok_or(McapError::UnknownChannel(
+                            header.sequence,
+                            header.channel_id,
+                        ))?;
                 let m = Message {
                     channel,
                     sequence: header.sequence,

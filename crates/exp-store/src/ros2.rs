@@ -86,12 +86,12 @@ pub mod schema {
 
     const HEADER: &str = "MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n";
     const TIME: &str = "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n";
-    const POSE: &str =
-        "MSG: geometry_msgs/Pose\ngeometry_msgs/Point position\ngeometry_msgs/Quaternion orientation\n";
+    const POSE: &str = "MSG: geometry_msgs/Pose\ngeometry_msgs/Point position\ngeometry_msgs/Quaternion orientation\n";
     const POINT: &str = "MSG: geometry_msgs/Point\nfloat64 x\nfloat64 y\nfloat64 z\n";
     const QUATERNION: &str =
         "MSG: geometry_msgs/Quaternion\nfloat64 x\nfloat64 y\nfloat64 z\nfloat64 w\n";
-    const POSE_COV: &str = "MSG: geometry_msgs/PoseWithCovariance\ngeometry_msgs/Pose pose\nfloat64[36] covariance\n";
+    const POSE_COV: &str =
+        "MSG: geometry_msgs/PoseWithCovariance\ngeometry_msgs/Pose pose\nfloat64[36] covariance\n";
     const TWIST_COV: &str = "MSG: geometry_msgs/TwistWithCovariance\ngeometry_msgs/Twist twist\nfloat64[36] covariance\n";
     const TWIST_DEP: &str =
         "MSG: geometry_msgs/Twist\ngeometry_msgs/Vector3 linear\ngeometry_msgs/Vector3 angular\n";
@@ -112,7 +112,9 @@ pub mod schema {
         Some(match type_name {
             ODOMETRY => join(
                 "std_msgs/Header header\nstring child_frame_id\ngeometry_msgs/PoseWithCovariance pose\ngeometry_msgs/TwistWithCovariance twist\n",
-                &[HEADER, TIME, POSE_COV, POSE, POINT, QUATERNION, TWIST_COV, TWIST_DEP, VECTOR3],
+                &[
+                    HEADER, TIME, POSE_COV, POSE, POINT, QUATERNION, TWIST_COV, TWIST_DEP, VECTOR3,
+                ],
             ),
             POSE_STAMPED => join(
                 "std_msgs/Header header\ngeometry_msgs/Pose pose\n",
@@ -156,7 +158,11 @@ impl<'a> Reader<'a> {
             [0, 1] => true,
             other => return Err(MessageError::CdrEncapsulation(other)),
         };
-        Ok(Self { buf, pos: 4, little })
+        Ok(Self {
+            buf,
+            pos: 4,
+            little,
+        })
     }
 
     fn take(&mut self, n: usize) -> Result<&'a [u8], MessageError> {
@@ -317,7 +323,7 @@ impl Writer {
         Self { buf, little }
     }
     fn align(&mut self, n: usize) {
-        while (self.buf.len() - 4) % n != 0 {
+        while !(self.buf.len() - 4).is_multiple_of(n) {
             self.buf.push(0);
         }
     }
@@ -500,7 +506,10 @@ mod tests {
             decode_twist_stamped(&encode_twist_stamped(&m.header, &t)).unwrap(),
             (m.header.clone(), t)
         );
-        assert_eq!(decode_odometry(&encode_odometry(&m, "base_link", &t)).unwrap(), m);
+        assert_eq!(
+            decode_odometry(&encode_odometry(&m, "base_link", &t)).unwrap(),
+            m
+        );
         let cov = [0.5; 36];
         assert_eq!(
             decode_pose_with_covariance_stamped(&encode_pose_with_covariance_stamped(&m, &cov))

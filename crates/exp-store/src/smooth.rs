@@ -49,8 +49,8 @@ pub(crate) fn whittaker(series: &mut [[f64; 3]], lambda: f64) -> Result<()> {
         triplets.push(Triplet::new(i + 2, i, *v));
     }
     let fail = || Error::Smoothing { samples: n };
-    let a = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &triplets)
-        .map_err(|_| fail())?;
+    let a =
+        SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &triplets).map_err(|_| fail())?;
     let llt = a.sp_cholesky(Side::Lower).map_err(|_| fail())?;
     let rhs = Mat::<f64>::from_fn(n, 3, |i, j| series[i][j]);
     let z = llt.solve(&rhs);

@@ -36,7 +36,7 @@ pub fn library(n: usize, samples: usize, seed: u64) -> Library {
         let sequence = Sequence::new(0.1, s).unwrap();
         let mut outcome = Welford::new();
         let fin = sequence.final_object_in_stationary();
-        for _ in 0..1 + id % 4 {
+        for _ in 0..=id % 4 {
             outcome.push(&Se2::<Stationary, Object>::new_unchecked(
                 fin.x() + 0.01 * r(),
                 fin.y() + 0.01 * r(),
@@ -93,6 +93,8 @@ impl PushSpec {
     }
 }
 
+type Segment = (f64, f64, Se2<Global, Object>, Option<usize>);
+
 /// The true world over time: rests of `rest_secs` around each push.
 #[derive(Debug, Clone)]
 pub struct Scenario {
@@ -100,7 +102,7 @@ pub struct Scenario {
     pub pushes: Vec<PushSpec>,
     pub rest_secs: f64,
     /// Segments: (t0, t1, object pose at t0, push index or None for rest).
-    segments: Vec<(f64, f64, Se2<Global, Object>, Option<usize>)>,
+    segments: Vec<Segment>,
 }
 
 impl Scenario {
@@ -130,27 +132,24 @@ impl Scenario {
 
     /// (object, robot, command) at time `t` seconds.
     pub fn at(&self, t: f64) -> (Se2<Global, Object>, Se2<Global, Robot>, Action) {
+        let k = self.segments.partition_point(|s| s.1 <= t);
         let seg = self
             .segments
-            .iter()
-            .find(|s| t < s.1)
+            .get(k)
             .unwrap_or_else(|| self.segments.last().unwrap());
         let (t0, _, pose, push) = *seg;
-        match push {
-            Some(k) => {
-                let p = &self.pushes[k];
-                let rel = twist_motion(p.v, p.w, (t - t0).clamp(0.0, p.secs));
-                let o = pose * Se2::<Object, Object>::from_array(rel).unwrap();
-                let r = o * Se2::<Object, Robot>::from_array(p.robot_in_object).unwrap();
-                (o, r, p.command())
-            }
-            None => {
-                // At rest the robot waits at the next push's start pose (or the last one's).
-                let next = push_after(self, t0);
-                let rio = next.map_or([-1.0, 0.0, 0.0], |k| self.pushes[k].robot_in_object);
-                let r = pose * Se2::<Object, Robot>::from_array(rio).unwrap();
-                (pose, r, Action::stop())
-            }
+        if let Some(k) = push {
+            let p = &self.pushes[k];
+            let rel = twist_motion(p.v, p.w, (t - t0).clamp(0.0, p.secs));
+            let o = pose * Se2::<Object, Object>::from_array(rel).unwrap();
+            let r = o * Se2::<Object, Robot>::from_array(p.robot_in_object).unwrap();
+            (o, r, p.command())
+        } else {
+            // At rest the robot waits at the next push's start pose (or the last one's).
+            let next = push_after(self, t0);
+            let rio = next.map_or([-1.0, 0.0, 0.0], |k| self.pushes[k].robot_in_object);
+            let r = pose * Se2::<Object, Robot>::from_array(rio).unwrap();
+            (pose, r, Action::stop())
         }
     }
 
@@ -162,11 +161,16 @@ impl Scenario {
 }
 
 fn push_after(s: &Scenario, t0: f64) -> Option<usize> {
-    s.segments.iter().find(|x| x.0 >= t0 && x.3.is_some()).and_then(|x| x.3)
+    let k = s.segments.partition_point(|x| x.0 < t0);
+    s.segments[k..]
+        .iter()
+        .find(|x| x.3.is_some())
+        .and_then(|x| x.3)
 }
 
 /// How a synthetic log is sampled.
 #[derive(Debug, Clone)]
+#[allow(clippy::struct_excessive_bools)] // one switch per wart
 pub struct LogSpec {
     pub robot_hz: f64,
     pub object_hz: f64,
@@ -227,7 +231,11 @@ pub fn sample(s: &Scenario, spec: &LogSpec) -> Vec<Msg> {
     let ang = Normal::new(0.0, spec.noise_rad.max(1e-300)).unwrap();
     let dur = s.duration_secs();
     let mut out = Vec::new();
-    for (topic, hz) in [(0, spec.robot_hz), (1, spec.object_hz), (2, spec.command_hz)] {
+    for (topic, hz) in [
+        (0, spec.robot_hz),
+        (1, spec.object_hz),
+        (2, spec.command_hz),
+    ] {
         let period = 1.0 / hz;
         let mut k = 0u64;
         loop {
@@ -239,7 +247,7 @@ pub fn sample(s: &Scenario, spec: &LogSpec) -> Vec<Msg> {
             }
             let t_ns = spec.t0_ns + (t * 1e9) as u64;
             let (o, r, a) = s.at(t);
-            let flip = spec.flip_quaternions && k % 2 == 0;
+            let flip = spec.flip_quaternions && k.is_multiple_of(2);
             let noisy = |p: [f64; 3], rng: &mut exp_core::rng::DetRng| {
                 if spec.noise_m == 0.0 && spec.noise_rad == 0.0 {
                     return p;
@@ -286,6 +294,7 @@ pub fn write_ros2(path: &Path, s: &Scenario, spec: &LogSpec, topics: &LogTopics)
 
 /// Writes messages as a rosbag2-style MCAP, with `extra` unrelated topics of
 /// (topic, type) carrying one empty-ish message each.
+#[allow(clippy::too_many_lines)] // one loop over the message kinds
 pub fn write_ros2_msgs(
     path: &Path,
     msgs: &[Msg],
@@ -518,8 +527,13 @@ pub fn rewrite_with(
         let ch = *channel.get_or_insert_with(|| {
             let s = msg.channel.schema.as_ref().unwrap();
             let sid = w.add_schema(&s.name, &s.encoding, &s.data).unwrap();
-            w.add_channel(sid, &msg.channel.topic, &msg.channel.message_encoding, &msg.channel.metadata)
-                .unwrap()
+            w.add_channel(
+                sid,
+                &msg.channel.topic,
+                &msg.channel.message_encoding,
+                &msg.channel.metadata,
+            )
+            .unwrap()
         });
         let data = record(msg.data.into_owned());
         w.write_to_known_channel(
@@ -536,4 +550,3 @@ pub fn rewrite_with(
     w.finish().unwrap();
     w.into_inner().into_inner()
 }
-

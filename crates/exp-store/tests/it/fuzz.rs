@@ -22,7 +22,9 @@ fn seeds() -> &'static [Vec<u8>] {
         let zstd: Vec<Vec<u8>> = [(0, 1), (3, 5), (40, 30)]
             .iter()
             .enumerate()
-            .map(|(i, &(n, k))| format::encode_library(p, &common::library(n, k, i as u64)).unwrap())
+            .map(|(i, &(n, k))| {
+                format::encode_library(p, &common::library(n, k, i as u64)).unwrap()
+            })
             .collect();
         // Uncompressed copies: with the CRC checks off, mutations reach the records, the
         // bincode decoder and exp-core's validation directly.
@@ -48,10 +50,10 @@ enum Mutation {
 fn mutation() -> impl Strategy<Value = Mutation> {
     let at = any::<usize>();
     prop_oneof![
-        4 => (at.clone(), 1..=255u8).prop_map(|(i, b)| Mutation::Flip(i, b)),
-        2 => (at.clone(), any::<u8>()).prop_map(|(i, b)| Mutation::Set(i, b)),
-        1 => at.clone().prop_map(Mutation::Truncate),
-        1 => (at.clone(), at.clone(), 1..64usize).prop_map(|(a, b, n)| Mutation::Splice(a, b, n)),
+        4 => (at, 1..=255u8).prop_map(|(i, b)| Mutation::Flip(i, b)),
+        2 => (at, any::<u8>()).prop_map(|(i, b)| Mutation::Set(i, b)),
+        1 => at.prop_map(Mutation::Truncate),
+        1 => (at, at, 1..64usize).prop_map(|(a, b, n)| Mutation::Splice(a, b, n)),
         2 => (at, prop_oneof![Just(0u64), Just(u64::MAX), Just(1 << 40), 0..100_000u64])
             .prop_map(|(i, w)| Mutation::Word(i, w)),
     ]
@@ -115,14 +117,24 @@ fn mutations_reach_the_record_decoder() {
     for i in (0..bytes.len()).step_by(3) {
         let mut b = bytes.clone();
         b[i] ^= 0x01;
-        match format::decode_library_with(Path::new("x.mcap"), &b, DecodeOptions { verify_crcs: false }) {
+        match format::decode_library_with(
+            Path::new("x.mcap"),
+            &b,
+            DecodeOptions { verify_crcs: false },
+        ) {
             Ok(_) => decoded += 1,
             Err(exp_store::Error::BadRecord { .. }) => record_errors += 1,
-            Err(exp_store::Error::BadExperience { .. } | exp_store::Error::CovarianceMismatch { .. }) => {
+            Err(
+                exp_store::Error::BadExperience { .. }
+                | exp_store::Error::CovarianceMismatch { .. },
+            ) => {
                 experience_errors += 1;
             }
             Err(_) => {}
         }
     }
-    assert!(decoded > 100 && record_errors > 0 && experience_errors > 0, "{decoded} {record_errors} {experience_errors}");
+    assert!(
+        decoded > 100 && record_errors > 0 && experience_errors > 0,
+        "{decoded} {record_errors} {experience_errors}"
+    );
 }

@@ -207,7 +207,13 @@ fn repeated_pushes_merge_into_one_experience_per_sequence() {
     // Importing the same log again into the merged library folds in four more each.
     let again = import_log_into(&path, &opts(), Some(imported.library.clone())).unwrap();
     assert_eq!(again.report.experiences_new, 0);
-    assert!(again.library.experiences.iter().all(|e| e.outcome.count() == 8));
+    assert!(
+        again
+            .library
+            .experiences
+            .iter()
+            .all(|e| e.outcome.count() == 8)
+    );
 }
 
 #[test]
@@ -220,7 +226,7 @@ fn a_gap_inside_a_push_drops_it_with_a_warning_that_says_when() {
     let spec = LogSpec {
         // 0.8 s without object poses in the middle of the second push, and a harmless one
         // during the first rest.
-        object_gaps: vec![((s + e) / 2.0 - 0.4, (s + e) / 2.0 + 0.4), (0.5, 1.0)],
+        object_gaps: vec![(s.midpoint(e) - 0.4, s.midpoint(e) + 0.4), (0.5, 1.0)],
         ..LogSpec::default()
     };
     write_ros2(&path, &scenario, &spec, &LogTopics::default());
@@ -229,15 +235,22 @@ fn a_gap_inside_a_push_drops_it_with_a_warning_that_says_when() {
     assert_eq!(r.pushes_found, 3, "{r:#?}");
     assert_eq!(r.skipped.len(), 1, "{r:#?}");
     let reason = &r.skipped[0].reason;
-    assert!(reason.contains("gap of 0.8") && reason.contains("/object/pose"), "{reason}");
-    let mid = (s + e) / 2.0;
+    assert!(
+        reason.contains("gap of 0.8") && reason.contains("/object/pose"),
+        "{reason}"
+    );
+    let mid = s.midpoint(e);
     let from: f64 = reason
         .split("from ")
         .nth(1)
         .and_then(|t| t.split(' ').next())
         .and_then(|t| t.parse().ok())
         .unwrap();
-    assert!((from - (mid - 0.4)).abs() < 0.05, "{reason} (gap from {})", mid - 0.4);
+    assert!(
+        (from - (mid - 0.4)).abs() < 0.05,
+        "{reason} (gap from {})",
+        mid - 0.4
+    );
     assert_eq!(imported.library.experiences.len(), 2);
     let truth = [pushes[0].truth(), pushes[2].truth()];
     let (em, _) = final_errors(r, &truth);
@@ -255,8 +268,8 @@ fn motion_at_the_ends_of_the_log_is_skipped_with_reasons() {
     let (s0, e0) = scenario.push_window(0);
     let (s2, e2) = scenario.push_window(2);
     let t0 = LogSpec::default().t0_ns;
-    let lo = t0 + (((s0 + e0) / 2.0) * 1e9) as u64;
-    let hi = t0 + (((s2 + e2) / 2.0) * 1e9) as u64;
+    let lo = t0 + (s0.midpoint(e0) * 1e9) as u64;
+    let hi = t0 + (s2.midpoint(e2) * 1e9) as u64;
     let kept: Vec<_> = full
         .into_iter()
         .filter(|m| {
@@ -268,13 +281,25 @@ fn motion_at_the_ends_of_the_log_is_skipped_with_reasons() {
             t >= lo && t <= hi
         })
         .collect();
-    crate::common::write_ros2_msgs(&path, &kept, &LogSpec::default(), &LogTopics::default(), &[]);
+    crate::common::write_ros2_msgs(
+        &path,
+        &kept,
+        &LogSpec::default(),
+        &LogTopics::default(),
+        &[],
+    );
     let r = import_log(&path, &opts()).unwrap().report;
     assert_eq!(r.pushes_found, 3, "{r:#?}");
     assert_eq!(r.pushes.len(), 1);
     let reasons: Vec<&str> = r.skipped.iter().map(|s| s.reason.as_str()).collect();
-    assert!(reasons[0].contains("starts while the object moves"), "{reasons:?}");
-    assert!(reasons[1].contains("ends while the object moves"), "{reasons:?}");
+    assert!(
+        reasons[0].contains("starts while the object moves"),
+        "{reasons:?}"
+    );
+    assert!(
+        reasons[1].contains("ends while the object moves"),
+        "{reasons:?}"
+    );
 }
 
 #[test]
@@ -348,7 +373,10 @@ fn bad_logs_and_options_are_clear_errors() {
     let msg = import_log(&path, &ImportOptions::new())
         .unwrap_err()
         .to_string();
-    assert!(msg.contains("`object`") && msg.contains("--object"), "{msg}");
+    assert!(
+        msg.contains("`object`") && msg.contains("--object"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -403,7 +431,8 @@ fn smoothing_reduces_injected_noise() {
                 // Truth: along the same twist; find the nearest point of the true path.
                 let best = (0..=200)
                     .map(|j| {
-                        let t = crate::common::twist_motion(p.v, p.w, p.secs * f64::from(j) / 200.0);
+                        let t =
+                            crate::common::twist_motion(p.v, p.w, p.secs * f64::from(j) / 200.0);
                         (s.x() - t[0]).hypot(s.y() - t[1])
                     })
                     .fold(f64::INFINITY, f64::min);

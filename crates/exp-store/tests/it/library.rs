@@ -29,6 +29,19 @@ fn provenance() -> impl Strategy<Value = Provenance> {
 fn welford() -> impl Strategy<Value = Welford> {
     prop_oneof![
         1 => Just(Welford::new()),
+        // Observations equal up to rounding (deterministic replays from other start poses):
+        // M2 is indefinite rounding noise (~1e-31), which exp-core's covariance check used to
+        // reject on load although the library had been written without complaint.
+        2 => (-10.0..10.0f64, -10.0..10.0f64, -3.2..3.2f64, proptest::collection::vec(-4i32..4, 2..30))
+            .prop_map(|(x, y, t, ulps)| {
+                let mut w = Welford::new();
+                for (k, u) in ulps.iter().enumerate() {
+                    let e = f64::from(*u) * f64::EPSILON;
+                    let f = f64::from((*u + i32::from(k % 3 == 1)) % 3 - 1) * f64::EPSILON;
+                    w.push_vector(&Vector3::new(x * (1.0 + e), y * (1.0 + f), wrap_angle(t) * (1.0 - e)));
+                }
+                w
+            }),
         6 => (-3.0..3.0f64, -3.0..3.0f64, -3.2..3.2f64, 0.001..1.0f64)
             .prop_flat_map(|(x, y, t, s)| pose_cloud(Vector3::new(x, y, wrap_angle(t)), s, 1..12))
             .prop_map(|cloud| {
@@ -140,7 +153,12 @@ fn same_library_same_bytes_and_a_summary_with_indexes() {
     assert_eq!(a, b);
     let summary = mcap::Summary::read(&a).unwrap().unwrap();
     assert!(!summary.chunk_indexes.is_empty());
-    assert!(summary.chunk_indexes.iter().all(|c| c.compression == "zstd"));
+    assert!(
+        summary
+            .chunk_indexes
+            .iter()
+            .all(|c| c.compression == "zstd")
+    );
     let stats = summary.stats.unwrap();
     assert_eq!(stats.message_count, 300);
     assert_eq!(summary.metadata_indexes[0].name, "exp-library");
@@ -174,35 +192,67 @@ fn versions_unknown_major_is_an_error_newer_minor_reads() {
     let bytes = format::encode_library(Path::new("v.mcap"), &lib).unwrap();
     // Copying without changes reads back the same library.
     let same = common::rewrite(&bytes, |_| {}, |r| r);
-    assert_eq!(format::decode_library(Path::new("v.mcap"), &same).unwrap().0, lib);
+    assert_eq!(
+        format::decode_library(Path::new("v.mcap"), &same)
+            .unwrap()
+            .0,
+        lib
+    );
 
-    let v2 = common::rewrite(&bytes, |m| {
-        m.insert("version".into(), "2.0".into());
-    }, |r| r);
+    let v2 = common::rewrite(
+        &bytes,
+        |m| {
+            m.insert("version".into(), "2.0".into());
+        },
+        |r| r,
+    );
     let err = decode_err("v2.mcap", &v2);
     assert!(matches!(err, Error::UnsupportedVersion { .. }), "{err:?}");
     let msg = err.to_string();
-    assert!(msg.contains("v2.mcap") && msg.contains("version 2.0") && msg.contains("1.x"), "{msg}");
+    assert!(
+        msg.contains("v2.mcap") && msg.contains("version 2.0") && msg.contains("1.x"),
+        "{msg}"
+    );
 
     // A newer minor version appends fields: this reader skips them.
-    let v1_7 = common::rewrite(&bytes, |m| {
-        m.insert("version".into(), "1.7".into());
-    }, |mut r| {
-        r.extend_from_slice(&[1, 2, 3, 4]);
-        r
-    });
-    assert_eq!(format::decode_library(Path::new("v.mcap"), &v1_7).unwrap().0, lib);
+    let v1_7 = common::rewrite(
+        &bytes,
+        |m| {
+            m.insert("version".into(), "1.7".into());
+        },
+        |mut r| {
+            r.extend_from_slice(&[1, 2, 3, 4]);
+            r
+        },
+    );
+    assert_eq!(
+        format::decode_library(Path::new("v.mcap"), &v1_7)
+            .unwrap()
+            .0,
+        lib
+    );
     // ...but trailing bytes in a record of its own version are corruption.
-    let extra = common::rewrite(&bytes, |_| {}, |mut r| {
-        r.push(0);
-        r
-    });
+    let extra = common::rewrite(
+        &bytes,
+        |_| {},
+        |mut r| {
+            r.push(0);
+            r
+        },
+    );
     let msg = decode_err("extra.mcap", &extra).to_string();
-    assert!(msg.contains("extra.mcap: experience record 0 does not decode"), "{msg}");
+    assert!(
+        msg.contains("extra.mcap: experience record 0 does not decode"),
+        "{msg}"
+    );
 
-    let garbage = common::rewrite(&bytes, |m| {
-        m.insert("version".into(), "one".into());
-    }, |r| r);
+    let garbage = common::rewrite(
+        &bytes,
+        |m| {
+            m.insert("version".into(), "one".into());
+        },
+        |r| r,
+    );
     let msg = decode_err("g.mcap", &garbage).to_string();
     assert!(msg.contains("`version` is not MAJOR.MINOR"), "{msg}");
 }
@@ -211,26 +261,38 @@ fn versions_unknown_major_is_an_error_newer_minor_reads() {
 fn a_library_of_another_format_or_with_swapped_frames_is_rejected() {
     let lib = common::library(3, 4, 5);
     let bytes = format::encode_library(Path::new("l.mcap"), &lib).unwrap();
-    let other = common::rewrite(&bytes, |m| {
-        m.insert("format".into(), "someone-elses-library".into());
-    }, |r| r);
+    let other = common::rewrite(
+        &bytes,
+        |m| {
+            m.insert("format".into(), "someone-elses-library".into());
+        },
+        |r| r,
+    );
     let err = decode_err("other.mcap", &other);
     assert!(matches!(err, Error::WrongFormat { .. }), "{err:?}");
     assert!(err.to_string().contains("\"someone-elses-library\""));
 
-    let no_object = common::rewrite(&bytes, |m| {
-        m.remove("object_footprint");
-    }, |r| r);
+    let no_object = common::rewrite(
+        &bytes,
+        |m| {
+            m.remove("object_footprint");
+        },
+        |r| r,
+    );
     let msg = decode_err("nofp.mcap", &no_object).to_string();
     assert!(msg.contains("`object_footprint` is missing"), "{msg}");
 
     // A record that says its robot poses are robot_from_object.
-    let swapped = common::rewrite(&bytes, |_| {}, |r| {
-        let (mut rec, _): (ExperienceRecord, usize) =
-            bincode::serde::decode_from_slice(&r, bincode_cfg()).unwrap();
-        rec.robot_frame = "robot_from_object".into();
-        bincode::serde::encode_to_vec(&rec, bincode_cfg()).unwrap()
-    });
+    let swapped = common::rewrite(
+        &bytes,
+        |_| {},
+        |r| {
+            let (mut rec, _): (ExperienceRecord, usize) =
+                bincode::serde::decode_from_slice(&r, bincode_cfg()).unwrap();
+            rec.robot_frame = "robot_from_object".into();
+            bincode::serde::encode_to_vec(&rec, bincode_cfg()).unwrap()
+        },
+    );
     let msg = decode_err("swapped.mcap", &swapped).to_string();
     assert!(
         msg.contains("swapped.mcap: experience record 0 (id 0) is invalid")
@@ -239,12 +301,16 @@ fn a_library_of_another_format_or_with_swapped_frames_is_rejected() {
     );
 
     // A record whose stored covariance disagrees with its M2.
-    let cov = common::rewrite(&bytes, |_| {}, |r| {
-        let (mut rec, _): (ExperienceRecord, usize) =
-            bincode::serde::decode_from_slice(&r, bincode_cfg()).unwrap();
-        rec.covariance[0][0] += 1.0;
-        bincode::serde::encode_to_vec(&rec, bincode_cfg()).unwrap()
-    });
+    let cov = common::rewrite(
+        &bytes,
+        |_| {},
+        |r| {
+            let (mut rec, _): (ExperienceRecord, usize) =
+                bincode::serde::decode_from_slice(&r, bincode_cfg()).unwrap();
+            rec.covariance[0][0] += 1.0;
+            bincode::serde::encode_to_vec(&rec, bincode_cfg()).unwrap()
+        },
+    );
     let msg = decode_err("cov.mcap", &cov).to_string();
     assert!(msg.contains("stored covariance disagrees"), "{msg}");
 }
@@ -255,7 +321,10 @@ fn bad_files_are_clear_errors_naming_the_file() {
     let bytes = format::encode_library(Path::new("lib.mcap"), &lib).unwrap();
 
     let msg = decode_err("empty.mcap", b"").to_string();
-    assert!(msg.contains("empty.mcap: not an MCAP file (0 bytes"), "{msg}");
+    assert!(
+        msg.contains("empty.mcap: not an MCAP file (0 bytes"),
+        "{msg}"
+    );
     let msg = decode_err("text.mcap", b"{\"format\": \"json\"}").to_string();
     assert!(msg.contains("text.mcap: not an MCAP file"), "{msg}");
 
@@ -270,7 +339,10 @@ fn bad_files_are_clear_errors_naming_the_file() {
         let msg = err.to_string();
         assert!(msg.starts_with("cut.mcap: "), "{msg}");
         if cut >= 8 {
-            assert!(matches!(err, Error::Truncated { .. }), "cut at {cut}: {err:?}");
+            assert!(
+                matches!(err, Error::Truncated { .. }),
+                "cut at {cut}: {err:?}"
+            );
         }
     }
 
@@ -288,7 +360,12 @@ fn bad_files_are_clear_errors_naming_the_file() {
     // A ROS 2 bag is an MCAP of something else.
     let bag = dir.path().join("bag.mcap");
     let scenario = common::Scenario::new([0.0; 3], vec![], 1.0);
-    common::write_ros2(&bag, &scenario, &common::LogSpec::default(), &Default::default());
+    common::write_ros2(
+        &bag,
+        &scenario,
+        &common::LogSpec::default(),
+        &exp_store::log::LogTopics::default(),
+    );
     let err = load_library(&bag).unwrap_err();
     assert!(matches!(err, Error::NotALibrary { .. }), "{err:?}");
     let msg = err.to_string();

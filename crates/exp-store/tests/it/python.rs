@@ -108,7 +108,11 @@ fn official_python_reader_reads_libraries_and_logs() {
     let log_path = dir.path().join("run.mcap");
     let mut log = FoxgloveLogWriter::create(&log_path, &LogTopics::default()).unwrap();
     let scene = log
-        .add_json_channel("/scene", foxglove::SCENE_UPDATE_NAME, foxglove::SCENE_UPDATE)
+        .add_json_channel(
+            "/scene",
+            foxglove::SCENE_UPDATE_NAME,
+            foxglove::SCENE_UPDATE,
+        )
         .unwrap();
     let tf = log
         .add_json_channel(
