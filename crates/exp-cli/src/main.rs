@@ -8,8 +8,15 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod args;
+mod cmd_bench;
+mod cmd_demo;
+mod cmd_learn;
 mod cmd_map;
+mod cmd_plan;
+mod cmd_run;
+mod cmd_sim;
 mod cmd_store;
+mod progress;
 
 /// Experience-based mobile push-manipulation: learn how caster-wheeled objects move when
 /// pushed, plan pushes with those experiences, and carry them out.
@@ -26,22 +33,40 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Learn, plan and execute end to end with built-in defaults (writes demo.svg, demo.mcap).
+    Demo(cmd_demo::DemoArgs),
+    /// Learn an experience library by self-exploration in the simulator.
+    Learn(cmd_learn::LearnArgs),
+    /// Plan and execute a transport task in the simulator, with re-planning.
+    Run(cmd_run::RunArgs),
+    /// Benchmarks: `exp bench eval`, the paper's evaluation with ablations.
+    Bench(cmd_bench::BenchArgs),
     /// Validate and summarise map files.
     Map(cmd_map::MapArgs),
+    /// Run the caster-dynamics simulator: single pushes and its speed benchmark.
+    Sim(cmd_sim::SimArgs),
     /// Convert a recorded log (ROS 2 bag or Foxglove JSON MCAP) into an experience library.
     Import(cmd_store::ImportArgs),
     /// Summarise an experience library.
     Inspect(cmd_store::InspectArgs),
     /// Export an experience library with full trajectories (JSON).
     Export(cmd_store::ExportArgs),
+    /// Plan pushes with Exp-RRT from an experience library on a map.
+    Plan(cmd_plan::PlanArgs),
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Demo(a) => cmd_demo::run(&a),
+        Command::Learn(a) => cmd_learn::run(&a),
+        Command::Run(a) => cmd_run::run(&a),
+        Command::Bench(a) => cmd_bench::run(a),
         Command::Map(a) => cmd_map::run(a),
+        Command::Sim(a) => cmd_sim::run(a),
         Command::Import(a) => cmd_store::run_import(a),
         Command::Inspect(a) => cmd_store::run_inspect(a),
         Command::Export(a) => cmd_store::run_export(a),
+        Command::Plan(a) => cmd_plan::run(a),
     }
 }
 

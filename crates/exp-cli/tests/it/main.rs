@@ -1,3 +1,4 @@
 //! exp-cli end-to-end tests: one binary, a module per command.
 
+mod plan;
 mod store;
