@@ -1,6 +1,6 @@
 //! Criterion benchmark of the dynamics step: the chair pushed by the robot (in contact)
 //! through the 30-obstacle bench map at 1 ms. `cargo bench -p exp-sim`.
-#![allow(missing_docs)]
+#![allow(missing_docs, clippy::unwrap_used)] // a benchmark setup failure should panic
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use exp_sim::bench::bench_world;

@@ -91,7 +91,12 @@ pub struct BenchReport {
 }
 
 /// Times `sim_secs` of the benchmark scenario on the calling thread.
-pub fn run_bench(spec: &ObjectSpec, cfg: SimConfig, sim_secs: f64, seed: u64) -> Result<BenchReport> {
+pub fn run_bench(
+    spec: &ObjectSpec,
+    cfg: SimConfig,
+    sim_secs: f64,
+    seed: u64,
+) -> Result<BenchReport> {
     let mut w = bench_world(spec, cfg, seed)?;
     let dt = w.config().dt_secs;
     let steps = (sim_secs / dt).round().max(1.0) as u64;

@@ -16,7 +16,7 @@ pub enum Error {
         builtins: String,
     },
     /// An object file that cannot be read.
-    #[error("object file {path}: {source}")]
+    #[error("cannot read object file {path}")]
     Io {
         /// The file.
         path: PathBuf,
@@ -25,7 +25,7 @@ pub enum Error {
         source: std::io::Error,
     },
     /// An object file that is not valid TOML or does not match the format.
-    #[error("object `{object}`: {source}")]
+    #[error("object `{object}` is not a valid object file")]
     Toml {
         /// The object's name or file.
         object: String,

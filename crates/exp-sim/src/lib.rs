@@ -21,7 +21,7 @@
 //! - [`push`]: the standard straight push of `exp sim push`, and [`push_many`] /
 //!   [`par_map_seeds`] for independent runs in parallel (rayon), deterministic per seed
 //!   whatever the thread count.
-//! - [`bench`]: the benchmark scenario of `exp sim bench`.
+//! - [`bench`](mod@bench): the benchmark scenario of `exp sim bench`.
 //! - [`caster`]: the exact caster alignment update.
 //!
 //! ```

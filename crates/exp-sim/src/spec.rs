@@ -250,16 +250,34 @@ impl ObjectSpec {
         for (i, w) in self.wheels.iter().enumerate() {
             let f = |name: &str| format!("wheels[{i}].{name}");
             if !w.mount.iter().all(|v| v.is_finite()) {
-                return Err(bad(&f("mount"), format!("must be finite, got {:?}", w.mount)));
+                return Err(bad(
+                    &f("mount"),
+                    format!("must be finite, got {:?}", w.mount),
+                ));
             }
             positive(source, &f("radius_m"), w.radius_m)?;
-            in_range(source, &f("rolling_resistance"), w.rolling_resistance, 0.0, 1.0)?;
+            in_range(
+                source,
+                &f("rolling_resistance"),
+                w.rolling_resistance,
+                0.0,
+                1.0,
+            )?;
             positive(source, &f("lateral_friction"), w.lateral_friction)?;
             in_range(source, &f("lateral_friction"), w.lateral_friction, 0.0, 5.0)?;
-            in_range(source, &f("swivel_friction_nm"), w.swivel_friction_nm, 0.0, 100.0)?;
+            in_range(
+                source,
+                &f("swivel_friction_nm"),
+                w.swivel_friction_nm,
+                0.0,
+                100.0,
+            )?;
             in_range(source, &f("scrub_radius_m"), w.scrub_radius_m, 0.0, 1.0)?;
             if !w.heading.is_finite() {
-                return Err(bad(&f("heading_deg"), format!("must be finite, got {}", w.heading)));
+                return Err(bad(
+                    &f("heading_deg"),
+                    format!("must be finite, got {}", w.heading),
+                ));
             }
             match w.kind {
                 WheelKind::Swivel => positive(source, &f("trail_m"), w.trail_m)?,
@@ -274,7 +292,9 @@ impl ObjectSpec {
                 format!(
                     "centre of mass {:?} is not strictly inside the wheel base (relative wheel loads {:?})",
                     self.com,
-                    l.iter().map(|n| (n * 1e3).round() / 1e3).collect::<Vec<_>>()
+                    l.iter()
+                        .map(|n| (n * 1e3).round() / 1e3)
+                        .collect::<Vec<_>>()
                 ),
             )),
             None => Err(bad(
@@ -363,7 +383,11 @@ fn merge_wheel(source: &str, i: usize, w: &RawWheel, d: &RawWheel) -> Result<Whe
         kind,
         trail_m: swivel_only(w.trail_m, d.trail_m, "trail_m")?,
         radius_m: get(w.radius_m, d.radius_m, "radius_m")?,
-        rolling_resistance: get(w.rolling_resistance, d.rolling_resistance, "rolling_resistance")?,
+        rolling_resistance: get(
+            w.rolling_resistance,
+            d.rolling_resistance,
+            "rolling_resistance",
+        )?,
         lateral_friction: get(w.lateral_friction, d.lateral_friction, "lateral_friction")?,
         swivel_friction_nm: swivel_only(
             w.swivel_friction_nm,

@@ -25,7 +25,9 @@ use std::f64::consts::PI;
 
 use exp_core::na::{Isometry2, Point2, Vector2};
 use exp_core::parry2d::bounding_volume::{Aabb, BoundingVolume};
-use exp_core::parry2d::query::{ContactManifold, DefaultQueryDispatcher, PersistentQueryDispatcher};
+use exp_core::parry2d::query::{
+    ContactManifold, DefaultQueryDispatcher, PersistentQueryDispatcher,
+};
 use exp_core::parry2d::shape::SharedShape;
 use exp_core::rng::{DetRng, rng_from_seed, substream_seed};
 use exp_core::{Action, Footprint, Global, Map, Object, Observation, Robot, Se2, World};
@@ -43,6 +45,9 @@ const STATIC: usize = 2;
 /// Obstacles within this distance of a body's bounding disc stay on its candidate list; the
 /// list is rebuilt when the body has moved half of it.
 const BROADPHASE_MARGIN_M: f64 = 0.3;
+/// Gauss-Seidel stops early once no impulse changed by more than this in a pass, N s
+/// (1e-6 N s over a 1 ms step is a 1 mN force, 1/2000 of the chair's rolling resistance).
+const SOLVER_TOL_NS: f64 = 1e-6;
 /// Thickness of the walls that stand for the map bounds.
 const WALL_M: f64 = 1.0;
 
@@ -128,15 +133,13 @@ struct Row {
     bias: f64,
     mass_scale: f64,
     impulse_scale: f64,
-    lo: f64,
-    hi: f64,
     mu: f64,
     lambda: f64,
 }
 
 impl Row {
     #[inline]
-    fn solve(&mut self, vel: &mut [[f64; 3]; 3], lo: f64, hi: f64) {
+    fn solve(&mut self, vel: &mut [[f64; 3]; 3], lo: f64, hi: f64) -> f64 {
         let va = vel[self.a];
         let vb = vel[self.b];
         let jv = self.ja[0] * va[0]
@@ -157,6 +160,31 @@ impl Row {
         b[0] += self.mb[0] * d;
         b[1] += self.mb[1] * d;
         b[2] += self.mb[2] * d;
+        d.abs()
+    }
+}
+
+/// A wheel's rolling or sideways row: object only, fixed bounds, zero target velocity.
+#[derive(Debug, Clone, Copy, Default)]
+struct WheelRow {
+    j: [f64; 3],
+    m: [f64; 3],
+    meff: f64,
+    lim: f64,
+    lambda: f64,
+}
+
+impl WheelRow {
+    #[inline]
+    fn solve(&mut self, v: &mut [f64; 3]) -> f64 {
+        let jv = self.j[0] * v[0] + self.j[1] * v[1] + self.j[2] * v[2];
+        let new = (self.lambda - self.meff * jv).clamp(-self.lim, self.lim);
+        let d = new - self.lambda;
+        self.lambda = new;
+        v[0] += self.m[0] * d;
+        v[1] += self.m[1] * d;
+        v[2] += self.m[2] * d;
+        d.abs()
     }
 }
 
@@ -224,9 +252,12 @@ pub struct SimWorld {
     statics: Vec<StaticShape>,
     broadphase: [Broadphase; 2],
     rows: Vec<Row>,
+    wheel_rows: Vec<WheelRow>,
     contacts: Vec<ContactMeta>,
     prev_contacts: Vec<(u32, u32, u32, u32, f64, f64)>,
     manifold: ContactManifold<(), ()>,
+    /// Robot part x object part manifolds kept between steps (parry's coherent update).
+    pair_manifolds: Vec<ContactManifold<(), ()>>,
     touching: Vec<(u8, ObstacleRef, f64, [f64; 2])>,
     touching_prev: Vec<(u8, ObstacleRef)>,
     events: Vec<CollisionEvent>,
@@ -286,6 +317,7 @@ impl SimWorld {
     /// every random choice: caster angles (uniform), per-wheel friction variation and
     /// observation noise, each from its own substream so that turning noise on does not
     /// change the casters.
+    #[allow(clippy::too_many_lines)] // one struct literal with its buffers; reads top to bottom
     pub fn new(spec: &ObjectSpec, map: Option<&Map>, cfg: SimConfig, seed: u64) -> Result<Self> {
         cfg.validate()?;
         spec.validate_as(&spec.name)?;
@@ -316,7 +348,9 @@ impl SimWorld {
                     w.swivel_friction_nm * factor(),
                 );
                 let lat_max_n = match w.kind {
-                    WheelKind::Swivel => ((tau + mu * n * w.scrub_radius_m) / w.trail_m).min(mu * n),
+                    WheelKind::Swivel => {
+                        ((tau + mu * n * w.scrub_radius_m) / w.trail_m).min(mu * n)
+                    }
                     WheelKind::Fixed => mu * n,
                 };
                 let fixed_dir = Vector2::new(w.heading.cos(), w.heading.sin());
@@ -349,7 +383,7 @@ impl SimWorld {
             }
             let [x0, y0] = m.bounds.min;
             let [x1, y1] = m.bounds.max;
-            let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+            let (cx, cy) = (f64::midpoint(x0, x1), f64::midpoint(y0, y1));
             let (hx, hy) = ((x1 - x0) / 2.0 + WALL_M, (y1 - y0) / 2.0 + WALL_M);
             let t = WALL_M / 2.0;
             for (c, half) in [
@@ -409,9 +443,13 @@ impl SimWorld {
                 },
             ],
             rows: Vec::with_capacity(64),
+            wheel_rows: Vec::with_capacity(2 * spec.wheels.len()),
             contacts: Vec::with_capacity(16),
             prev_contacts: Vec::with_capacity(16),
             manifold: ContactManifold::new(),
+            pair_manifolds: (0..spec.footprint.parts.len() * cfg.robot.footprint.parts.len())
+                .map(|_| ContactManifold::new())
+                .collect(),
             touching: Vec::with_capacity(8),
             touching_prev: Vec::with_capacity(8),
             events: Vec::new(),
@@ -775,6 +813,7 @@ impl SimWorld {
     }
 
     /// One dynamics step.
+    #[allow(clippy::too_many_lines)] // the step's phases in their order; splitting hides it
     fn step(&mut self) {
         let h = self.h;
         self.update_robot_reference();
@@ -819,65 +858,83 @@ impl SimWorld {
             b[2] += r.mb[2] * d;
         }
         let contact_rows = self.rows.len();
+        self.wheel_rows.clear();
         if !self.object_locked {
             self.build_wheel_rows(sc_obj);
         }
         let ke0 = self.object_ke_from(self.vel[OBJ]);
         let v_before = self.vel[OBJ];
-        for r in &self.rows[contact_rows..] {
-            let d = r.lambda;
-            let a = &mut self.vel[r.a];
-            a[0] += r.ma[0] * d;
-            a[1] += r.ma[1] * d;
-            a[2] += r.ma[2] * d;
+        {
+            let v = &mut self.vel[OBJ];
+            for r in &self.wheel_rows {
+                v[0] += r.m[0] * r.lambda;
+                v[1] += r.m[1] * r.lambda;
+                v[2] += r.m[2] * r.lambda;
+            }
         }
         if self.object_ke_from(self.vel[OBJ]) > ke0 {
             self.vel[OBJ] = v_before;
-            for r in &mut self.rows[contact_rows..] {
+            for r in &mut self.wheel_rows {
                 r.lambda = 0.0;
             }
         }
 
         // Projected Gauss-Seidel in a fixed order: drive, wheel rolling rows, wheel sideways
         // rows, contacts (friction then normal, so non-penetration has the last word).
-        let n_wheels = (self.rows.len() - contact_rows) / 2;
         let v_des = rotate(sc_rob, Vector2::new(self.robot_ref[0], self.robot_ref[1]));
         let f_lim = self.cfg.robot.max_force_n * h;
         let t_lim = self.cfg.robot.max_torque_nm * h;
         let i_r = 1.0 / self.inv_inertia[ROB];
         for _ in 0..self.cfg.solver_iterations {
+            // Largest impulse change of this pass: once below SOLVER_TOL_NS the pass changed
+            // nothing that matters and the remaining passes are skipped (deterministic: it
+            // depends on the state only).
+            let mut change: f64 = 0.0;
             // The drive: a 2-D impulse within a disc (isotropic force limit) and a torque.
             {
                 let v = &mut self.vel[ROB];
                 let p_new = self.servo_lin + m_r * (v_des - Vector2::new(v[0], v[1]));
                 let n = p_new.norm();
-                let p_new = if n > f_lim { p_new * (f_lim / n) } else { p_new };
+                let p_new = if n > f_lim {
+                    p_new * (f_lim / n)
+                } else {
+                    p_new
+                };
                 let d = p_new - self.servo_lin;
                 self.servo_lin = p_new;
                 v[0] += d.x / m_r;
                 v[1] += d.y / m_r;
-                let a_new = (self.servo_ang + i_r * (self.robot_ref[2] - v[2])).clamp(-t_lim, t_lim);
+                let a_new =
+                    (self.servo_ang + i_r * (self.robot_ref[2] - v[2])).clamp(-t_lim, t_lim);
                 v[2] += (a_new - self.servo_ang) / i_r;
+                change = change
+                    .max(d.x.abs())
+                    .max(d.y.abs())
+                    .max((a_new - self.servo_ang).abs());
                 self.servo_ang = a_new;
             }
-            for k in 0..n_wheels {
-                let r = &mut self.rows[contact_rows + 2 * k];
-                let (lo, hi) = (r.lo, r.hi);
-                r.solve(&mut self.vel, lo, hi);
-            }
-            for k in 0..n_wheels {
-                let r = &mut self.rows[contact_rows + 2 * k + 1];
-                let (lo, hi) = (r.lo, r.hi);
-                r.solve(&mut self.vel, lo, hi);
+            // Wheels: all rolling rows, then all sideways rows (rows come in pairs).
+            {
+                let mut v = self.vel[OBJ];
+                for r in self.wheel_rows.iter_mut().step_by(2) {
+                    change = change.max(r.solve(&mut v));
+                }
+                for r in self.wheel_rows.iter_mut().skip(1).step_by(2) {
+                    change = change.max(r.solve(&mut v));
+                }
+                self.vel[OBJ] = v;
             }
             let mut i = 0;
             while i < contact_rows {
                 let ln = self.rows[i].lambda;
                 let t = &mut self.rows[i + 1];
                 let lim = t.mu * ln;
-                t.solve(&mut self.vel, -lim, lim);
-                self.rows[i].solve(&mut self.vel, 0.0, f64::INFINITY);
+                change = change.max(t.solve(&mut self.vel, -lim, lim));
+                change = change.max(self.rows[i].solve(&mut self.vel, 0.0, f64::INFINITY));
                 i += 2;
+            }
+            if change < SOLVER_TOL_NS {
+                break;
             }
         }
 
@@ -921,12 +978,9 @@ impl SimWorld {
             }
             self.reports.push(rep);
         }
-        for (k, w) in self.wheels.iter_mut().enumerate() {
-            if self.object_locked {
-                break;
-            }
-            w.lam_roll = self.rows[contact_rows + 2 * k].lambda;
-            w.lam_lat = self.rows[contact_rows + 2 * k + 1].lambda;
+        for (w, r) in self.wheels.iter_mut().zip(self.wheel_rows.chunks_exact(2)) {
+            w.lam_roll = r[0].lambda;
+            w.lam_lat = r[1].lambda;
         }
 
         // Semi-implicit Euler.
@@ -998,6 +1052,7 @@ impl SimWorld {
     }
 
     fn build_wheel_rows(&mut self, sc_obj: (f64, f64)) {
+        self.wheel_rows.clear();
         let (im, ii) = (self.inv_mass[OBJ], self.inv_inertia[OBJ]);
         let h = self.h;
         for w in &self.wheels {
@@ -1010,17 +1065,12 @@ impl SimWorld {
                 let ma = [ja[0] * im, ja[1] * im, ja[2] * ii];
                 let k = ja[0] * ma[0] + ja[1] * ma[1] + ja[2] * ma[2];
                 let lim = max * h;
-                self.rows.push(Row {
-                    a: OBJ,
-                    b: STATIC,
-                    ja,
-                    ma,
+                self.wheel_rows.push(WheelRow {
+                    j: ja,
+                    m: ma,
                     meff: 1.0 / k,
-                    mass_scale: 1.0,
-                    lo: -lim,
-                    hi: lim,
+                    lim,
                     lambda: lam.clamp(-lim, lim),
-                    ..Row::default()
                 });
             }
         }
@@ -1036,15 +1086,23 @@ impl SimWorld {
 
         // Robot-object.
         if (self.pos[ROB] - origin_o).norm() <= self.robot_radius + self.obj_radius + margin {
+            let n_obj = self.obj_parts.len();
             for ir in 0..self.robot_parts.len() {
-                for io in 0..self.obj_parts.len() {
+                for io in 0..n_obj {
                     let pos1 = iso_r * self.robot_parts[ir].local;
                     let pos2 = iso_o * self.obj_parts[io].local;
                     let s1 = self.robot_parts[ir].shape.clone();
                     let s2 = self.obj_parts[io].shape.clone();
                     let key = (0, ir as u32, io as u32, 0);
-                    self.add_manifold(&pos1, &s1, &pos2, &s2, ROB, OBJ, None, key);
+                    let slot = ir * n_obj + io;
+                    std::mem::swap(&mut self.manifold, &mut self.pair_manifolds[slot]);
+                    self.add_manifold(&pos1, &s1, &pos2, &s2, ROB, OBJ, None, key, true);
+                    std::mem::swap(&mut self.manifold, &mut self.pair_manifolds[slot]);
                 }
+            }
+        } else {
+            for m in &mut self.pair_manifolds {
+                m.clear();
             }
         }
 
@@ -1085,7 +1143,7 @@ impl SimWorld {
                     let st = &self.statics[si];
                     let (pos2, s2, src) = (st.iso, st.shape.clone(), st.source);
                     let key = (1 + bi as u32, ip as u32, si as u32, 0);
-                    self.add_manifold(&pos1, &s1, &pos2, &s2, body, STATIC, Some(src), key);
+                    self.add_manifold(&pos1, &s1, &pos2, &s2, body, STATIC, Some(src), key, false);
                 }
             }
         }
@@ -1111,7 +1169,7 @@ impl SimWorld {
         }
     }
 
-    #[allow(clippy::too_many_arguments)]
+    #[allow(clippy::too_many_arguments, clippy::too_many_lines)]
     fn add_manifold(
         &mut self,
         pos1: &Isometry2<f64>,
@@ -1122,12 +1180,16 @@ impl SimWorld {
         b: usize,
         obstacle: Option<ObstacleRef>,
         key: (u32, u32, u32, u32),
+        coherent: bool,
     ) {
         let cc = self.cfg.contact;
         let pos12 = pos1.inv_mul(pos2);
-        self.manifold.clear();
-        if DefaultQueryDispatcher
-            .contact_manifold_convex_convex(
+        // A persistent pair first tries parry's coherent update (valid while the normal turns
+        // by less than 1 degree and the contact points move by less than 1 mm).
+        let updated = coherent && self.manifold.try_update_contacts(&pos12);
+        if !updated {
+            self.manifold.clear();
+            let computed = DefaultQueryDispatcher.contact_manifold_convex_convex(
                 &pos12,
                 s1.as_ref(),
                 s2.as_ref(),
@@ -1135,8 +1197,16 @@ impl SimWorld {
                 None,
                 cc.speculative_margin_m,
                 &mut self.manifold,
-            )
-            .is_err()
+            );
+            if computed.is_err() {
+                return;
+            }
+        }
+        if self
+            .manifold
+            .points
+            .iter()
+            .all(|p| p.dist > cc.speculative_margin_m)
         {
             return;
         }
@@ -1211,8 +1281,6 @@ impl SimWorld {
                     bias,
                     mass_scale,
                     impulse_scale,
-                    lo: if is_normal { 0.0 } else { f64::NEG_INFINITY },
-                    hi: f64::INFINITY,
                     mu,
                     lambda: if is_normal { ln } else { lt },
                 });

@@ -23,7 +23,12 @@ fn alignment_from_90_degrees_follows_the_tractrix() {
     // gives the same answer up to rounding; the tolerance is the notes' rounding of the
     // expected values (half a unit in the last digit).
     let d = 0.035;
-    for (k, expected, tol) in [(1.0, 40.4, 0.05), (2.0, 15.4, 0.05), (3.0, 5.7, 0.05), (5.0, 0.77, 0.005)] {
+    for (k, expected, tol) in [
+        (1.0, 40.4, 0.05),
+        (2.0, 15.4, 0.05),
+        (3.0, 5.7, 0.05),
+        (5.0, 0.77, 0.005),
+    ] {
         for step in [0.0003, 0.001, k * d] {
             let got = travel(std::f64::consts::FRAC_PI_2, k * d, step.min(k * d), d);
             assert!(

@@ -8,13 +8,15 @@ fn contact_impulses_stay_in_the_friction_cone() {
     // |lambda_t| <= mu lambda_n for every contact point of every step, for off-centre and
     // oblique pushes of every object, robot-object (mu_c) and object-wall (mu_obstacle).
     // Slack: rounding only.
-    let map = Map::from_toml_str(
-        "name = \"room\"\n[bounds]\nmin = [-1.2, -1.2]\nmax = [3.0, 1.2]\n",
-    )
-    .unwrap();
+    let map =
+        Map::from_toml_str("name = \"room\"\n[bounds]\nmin = [-1.2, -1.2]\nmax = [3.0, 1.2]\n")
+            .unwrap();
     let cfg = SimConfig::default();
     let mut checked = 0;
-    for (i, object) in ["chair", "tray-cart", "shopping-cart", "stool"].iter().enumerate() {
+    for (i, object) in ["chair", "tray-cart", "shopping-cart", "stool"]
+        .iter()
+        .enumerate()
+    {
         let spec = ObjectSpec::resolve(object).unwrap();
         let mut w = SimWorld::new(&spec, Some(&map), cfg.clone(), i as u64).unwrap();
         let push = PushSpec {
@@ -46,7 +48,10 @@ fn contact_impulses_stay_in_the_friction_cone() {
             }
         }
     }
-    assert!(checked > 1000, "only {checked} active contact points checked");
+    assert!(
+        checked > 1000,
+        "only {checked} active contact points checked"
+    );
 }
 
 /// Robot's sideways travel (along the face) during 1 s of pushing a locked tray cart's back
@@ -56,7 +61,8 @@ fn slide_along_locked_face(gamma_deg: f64) -> f64 {
     let mut w = SimWorld::new(&spec, None, SimConfig::deterministic(), 1).unwrap();
     w.set_object_locked(true);
     // The back face is x = -0.45; the square robot's front is 0.25 ahead of its centre.
-    w.set_robot_pose(&Se2::<Global, Robot>::new(-0.71, 0.0, 0.0).unwrap()).unwrap();
+    w.set_robot_pose(&Se2::<Global, Robot>::new(-0.71, 0.0, 0.0).unwrap())
+        .unwrap();
     let g = gamma_deg.to_radians();
     w.command(Action::new(0.3 * g.cos(), 0.3 * g.sin(), 0.0).unwrap());
     w.advance(1.0).unwrap(); // accelerate, hit the face, settle into stick or slip
@@ -106,7 +112,8 @@ fn full_speed_into_an_object_backed_by_a_wall_tunnels_through_neither() {
         let spec = ObjectSpec::resolve(object).unwrap();
         let mut w = SimWorld::new(&spec, Some(&map), SimConfig::default(), 2).unwrap();
         let reach = spec.footprint.bounding_radius();
-        w.set_object_pose(&Se2::new(wall_x - reach - 0.1, 0.0, 0.0).unwrap()).unwrap();
+        w.set_object_pose(&Se2::new(wall_x - reach - 0.1, 0.0, 0.0).unwrap())
+            .unwrap();
         let push = PushSpec::default();
         let start = exp_sim::push::start_pose(&w, &w.object_pose(), &push).unwrap();
         // 0.6 m of run-up: at 1 m/s^2 it reaches full speed after 0.5 m.
@@ -121,7 +128,10 @@ fn full_speed_into_an_object_backed_by_a_wall_tunnels_through_neither() {
                 assert!(c.distance_m > -0.01, "{object}: overlap {} m", c.distance_m);
             }
         }
-        assert!(max_speed > 0.95, "{object}: never reached full speed ({max_speed})");
+        assert!(
+            max_speed > 0.95,
+            "{object}: never reached full speed ({max_speed})"
+        );
         let o = w.object_pose();
         let far_x = spec
             .footprint
@@ -130,9 +140,18 @@ fn full_speed_into_an_object_backed_by_a_wall_tunnels_through_neither() {
             .flatten()
             .map(|p| o.transform_point(&exp_core::na::Point2::new(p[0], p[1])).x)
             .fold(f64::MIN, f64::max);
-        assert!(far_x < wall_x + 0.01, "{object} went into the wall: front at {far_x}");
-        assert!(w.robot_pose().x() < o.x(), "{object}: the robot passed through it");
-        assert!(w.collision_count() >= 1, "{object}: the wall contact was not reported");
+        assert!(
+            far_x < wall_x + 0.01,
+            "{object} went into the wall: front at {far_x}"
+        );
+        assert!(
+            w.robot_pose().x() < o.x(),
+            "{object}: the robot passed through it"
+        );
+        assert!(
+            w.collision_count() >= 1,
+            "{object}: the wall contact was not reported"
+        );
     }
 }
 
@@ -149,7 +168,15 @@ fn collision_events_name_the_obstacle() {
     let mut w = SimWorld::new(&spec, Some(&map), SimConfig::default(), 4).unwrap();
     let out = run_push(&mut w, &PushSpec::default(), |_| {}).unwrap();
     assert!(!out.collisions.is_empty());
-    assert!(out.collisions.iter().all(|e| e.obstacle == exp_sim::ObstacleRef::Obstacle(0)));
+    assert!(
+        out.collisions
+            .iter()
+            .all(|e| e.obstacle == exp_sim::ObstacleRef::Obstacle(0))
+    );
     assert_eq!(out.collisions[0].body, exp_sim::BodyId::Object);
-    assert!(out.collisions.len() <= 3, "chattering contact counted {} times", out.collisions.len());
+    assert!(
+        out.collisions.len() <= 3,
+        "chattering contact counted {} times",
+        out.collisions.len()
+    );
 }

@@ -66,7 +66,15 @@ fn parallel_results_do_not_depend_on_the_thread_count() {
     let two: Vec<_> = run(2).iter().map(bits).collect();
     assert_eq!(one, two);
     // Run i is exactly push_once with substream_seed(99, i).
-    let third = push_once(&spec, None, &cfg, &Se2::identity(), &push, exp_core::rng::substream_seed(99, 2)).unwrap();
+    let third = push_once(
+        &spec,
+        None,
+        &cfg,
+        &Se2::identity(),
+        &push,
+        exp_core::rng::substream_seed(99, 2),
+    )
+    .unwrap();
     assert_eq!(one[2], bits(&third));
 }
 
@@ -101,9 +109,16 @@ fn halving_the_step_halves_the_error() {
     let n = hs.len() as f64;
     let (lx, ly): (Vec<f64>, Vec<f64>) = hs.iter().zip(&err).map(|(h, e)| (h.ln(), e.ln())).unzip();
     let (mx, my) = (lx.iter().sum::<f64>() / n, ly.iter().sum::<f64>() / n);
-    let slope = lx.iter().zip(&ly).map(|(x, y)| (x - mx) * (y - my)).sum::<f64>()
+    let slope = lx
+        .iter()
+        .zip(&ly)
+        .map(|(x, y)| (x - mx) * (y - my))
+        .sum::<f64>()
         / lx.iter().map(|x| (x - mx).powi(2)).sum::<f64>();
-    assert!((0.8..=1.25).contains(&slope), "errors {err:?}: slope {slope}");
+    assert!(
+        (0.8..=1.25).contains(&slope),
+        "errors {err:?}: slope {slope}"
+    );
     assert!(err[2] < 1e-3, "error at 1 ms: {} m", err[2]);
 }
 
@@ -113,7 +128,16 @@ fn random_caster_angles_spread_the_outcome() {
     // covariance, of the order of centimetres and degrees (not metres: pushes stay pushes).
     let spec = ObjectSpec::resolve("chair").unwrap();
     let cfg = SimConfig::deterministic(); // casters only: the spread comes from them alone
-    let outs = push_many(&spec, None, &cfg, &Se2::identity(), &PushSpec::default(), 5, 16).unwrap();
+    let outs = push_many(
+        &spec,
+        None,
+        &cfg,
+        &Se2::identity(),
+        &PushSpec::default(),
+        5,
+        16,
+    )
+    .unwrap();
     let mut w = Welford::new();
     for o in &outs {
         assert!(o.settled);

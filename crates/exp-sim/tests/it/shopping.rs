@@ -42,15 +42,23 @@ fn turning_about_a_point_on_the_rear_axle_line() {
         let (v, omega) = w.object_velocity();
         let lat = rear_axle_lateral_velocity(&w);
         let speed = v[0].hypot(v[1]);
-        assert!(lat.abs() < 1e-3 * speed, "step {k}: rear axle slips sideways at {lat} m/s");
+        assert!(
+            lat.abs() < 1e-3 * speed,
+            "step {k}: rear axle slips sideways at {lat} m/s"
+        );
         if omega.abs() > 0.02 {
             turning_steps += 1;
             let pose = w.object_pose();
             // ICR: the point with zero velocity, global, then in the object frame.
-            let com = pose.transform_point(&exp_core::na::Point2::new(w.spec().com[0], w.spec().com[1]));
+            let com =
+                pose.transform_point(&exp_core::na::Point2::new(w.spec().com[0], w.spec().com[1]));
             let icr = exp_core::na::Point2::new(com.x - v[1] / omega, com.y + v[0] / omega);
             let icr_obj = pose.inverse().transform_point(&icr);
-            assert!((icr_obj.x + 0.40).abs() < 1e-2, "ICR at x = {} in the object frame", icr_obj.x);
+            assert!(
+                (icr_obj.x + 0.40).abs() < 1e-2,
+                "ICR at x = {} in the object frame",
+                icr_obj.x
+            );
         }
     }
     assert!(turning_steps > 200, "the cart hardly turned");
@@ -66,11 +74,21 @@ fn rear_axle_skids_only_above_its_friction_limit() {
     let n_rear: f64 = w0.wheel_loads()[..2].iter().sum();
     let limit = spec.wheels[0].lateral_friction * n_rear;
     let mut w = cart();
-    w.set_external_force([0.0, 0.8 * limit], [-0.40, 0.0]).unwrap();
+    w.set_external_force([0.0, 0.8 * limit], [-0.40, 0.0])
+        .unwrap();
     w.step_n(1000);
-    assert!(w.object_pose().y().abs() < 1e-9, "held force moved it {}", w.object_pose().y());
+    assert!(
+        w.object_pose().y().abs() < 1e-9,
+        "held force moved it {}",
+        w.object_pose().y()
+    );
     let mut w = cart();
-    w.set_external_force([0.0, 2.0 * limit], [-0.40, 0.0]).unwrap();
+    w.set_external_force([0.0, 2.0 * limit], [-0.40, 0.0])
+        .unwrap();
     w.step_n(1000);
-    assert!(w.object_pose().y() > 0.05, "skid of only {}", w.object_pose().y());
+    assert!(
+        w.object_pose().y() > 0.05,
+        "skid of only {}",
+        w.object_pose().y()
+    );
 }

@@ -18,16 +18,28 @@ fn builtins_resolve_and_loads_balance() {
             mx += (w.mount[1] - s.com[1]) * n;
             my += (w.mount[0] - s.com[0]) * n;
         }
-        assert!(mx.abs() < 1e-9 && my.abs() < 1e-9, "{name}: moment {mx}, {my}");
+        assert!(
+            mx.abs() < 1e-9 && my.abs() < 1e-9,
+            "{name}: moment {mx}, {my}"
+        );
     }
     assert_eq!(ObjectSpec::resolve("chair").unwrap().swivel_count(), 5);
-    assert_eq!(ObjectSpec::resolve("shopping-cart").unwrap().swivel_count(), 2);
+    assert_eq!(
+        ObjectSpec::resolve("shopping-cart").unwrap().swivel_count(),
+        2
+    );
 }
 
 #[test]
 fn paths_resolve_like_names() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/objects/stool.toml");
-    assert_eq!(ObjectSpec::resolve(path).unwrap(), ObjectSpec::resolve("stool").unwrap());
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/objects/stool.toml"
+    );
+    assert_eq!(
+        ObjectSpec::resolve(path).unwrap(),
+        ObjectSpec::resolve("stool").unwrap()
+    );
 }
 
 #[test]
@@ -35,7 +47,10 @@ fn unknown_names_list_the_builtins() {
     let e = ObjectSpec::resolve("sofa").unwrap_err();
     assert!(matches!(e, Error::UnknownObject { .. }));
     let msg = e.to_string();
-    assert!(msg.contains("sofa") && msg.contains("chair") && msg.contains("shopping-cart"), "{msg}");
+    assert!(
+        msg.contains("sofa") && msg.contains("chair") && msg.contains("shopping-cart"),
+        "{msg}"
+    );
 }
 
 fn with(find: &str, replace: &str) -> String {
@@ -50,17 +65,37 @@ fn malformed_files_name_the_field() {
         (with("mass_kg = 25.0", "mass_kg = nan"), "mass_kg"),
         (with("mass_kg = 25.0", "mass_kg = -3.0"), "mass_kg"),
         (with("trail_m = 0.04 ", "trail_m = inf "), "trail_m"),
-        (with("rolling_resistance = 0.008", "rolling_resistance = 1.5"), "rolling_resistance"),
+        (
+            with("rolling_resistance = 0.008", "rolling_resistance = 1.5"),
+            "rolling_resistance",
+        ),
         (with("com = [0.0, 0.0]", "com = [2.0, 0.0]"), "com"),
-        (with("mount = [0.37, 0.20]", "mount = [0.37, nan]"), "wheels[0].mount"),
+        (
+            with("mount = [0.37, 0.20]", "mount = [0.37, nan]"),
+            "wheels[0].mount",
+        ),
         (with("mass_kg = 25.0", "mass_kilos = 25.0"), "mass_kilos"),
-        (with("[[wheels]]\nmount = [0.37, 0.20]", "[[wheels]]\nmount = [0.37, 0.20]\nspin = 3"), "spin"),
+        (
+            with(
+                "[[wheels]]\nmount = [0.37, 0.20]",
+                "[[wheels]]\nmount = [0.37, 0.20]\nspin = 3",
+            ),
+            "spin",
+        ),
         (with("kind = \"swivel\"", "kind = \"hover\""), "hover"),
-        ("name = \"x\"\nmass_kg = 1.0\n".to_owned(), "yaw_inertia_kgm2"),
+        (
+            "name = \"x\"\nmass_kg = 1.0\n".to_owned(),
+            "yaw_inertia_kgm2",
+        ),
     ];
     for (text, needle) in cases {
-        let e = ObjectSpec::from_toml_str(&text, "bad.toml").unwrap_err().to_string();
-        assert!(e.contains("bad.toml") && e.contains(needle), "{needle}: {e}");
+        let e = ObjectSpec::from_toml_str(&text, "bad.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("bad.toml") && e.contains(needle),
+            "{needle}: {e}"
+        );
     }
     let e = ObjectSpec::resolve(concat!(env!("CARGO_MANIFEST_DIR"), "/Cargo.toml")).unwrap_err();
     assert!(e.to_string().contains("Cargo.toml"), "{e}");
@@ -69,13 +104,36 @@ fn malformed_files_name_the_field() {
 #[test]
 fn bad_world_arguments_are_errors() {
     let spec = ObjectSpec::resolve("chair").unwrap();
-    let cfg = SimConfig { dt_secs: f64::NAN, ..SimConfig::default() };
-    assert!(SimWorld::new(&spec, None, cfg, 0).unwrap_err().to_string().contains("dt_secs"));
+    let cfg = SimConfig {
+        dt_secs: f64::NAN,
+        ..SimConfig::default()
+    };
+    assert!(
+        SimWorld::new(&spec, None, cfg, 0)
+            .unwrap_err()
+            .to_string()
+            .contains("dt_secs")
+    );
     let mut w = SimWorld::new(&spec, None, SimConfig::default(), 0).unwrap();
     assert!(w.advance_by(f64::NAN).is_err());
     assert!(w.advance_by(-1.0).is_err());
-    assert!(matches!(w.set_caster_angles(&[0.0; 3]), Err(Error::CasterCount { expected: 5, got: 3 })));
-    assert!(w.set_caster_angles(&[0.0, 0.0, f64::NAN, 0.0, 0.0]).is_err());
-    assert!(w.set_object_pose(&exp_core::Se2::new_unchecked(f64::NAN, 0.0, 0.0)).is_err());
-    assert!(w.set_external_force([f64::INFINITY, 0.0], [0.0, 0.0]).is_err());
+    assert!(matches!(
+        w.set_caster_angles(&[0.0; 3]),
+        Err(Error::CasterCount {
+            expected: 5,
+            got: 3
+        })
+    ));
+    assert!(
+        w.set_caster_angles(&[0.0, 0.0, f64::NAN, 0.0, 0.0])
+            .is_err()
+    );
+    assert!(
+        w.set_object_pose(&exp_core::Se2::new_unchecked(f64::NAN, 0.0, 0.0))
+            .is_err()
+    );
+    assert!(
+        w.set_external_force([f64::INFINITY, 0.0], [0.0, 0.0])
+            .is_err()
+    );
 }

@@ -33,7 +33,11 @@ fn aligned_symmetric_cart_pushed_through_centre_goes_straight() {
         max_yaw = max_yaw.max(s.object.theta().abs());
     })
     .unwrap();
-    assert!(out.object_final.x() > 2.0, "pushed only {} m", out.object_final.x());
+    assert!(
+        out.object_final.x() > 2.0,
+        "pushed only {} m",
+        out.object_final.x()
+    );
     assert!(max_y < 0.01, "drifted {max_y} m sideways");
     // The two contact points are solved one after the other, which breaks the symmetry at
     // the 1e-3 level; the cart then rolls a fraction of a degree off (caster-wheeled objects
@@ -60,7 +64,10 @@ fn steady_push_force_is_rolling_resistance() {
     fx /= f64::from(n);
     let spec = w.spec();
     let expected = spec.wheels[0].rolling_resistance * spec.mass_kg * 9.81;
-    assert!((fx - expected).abs() < 0.01 * expected, "push force {fx} N, expected {expected} N");
+    assert!(
+        (fx - expected).abs() < 0.01 * expected,
+        "push force {fx} N, expected {expected} N"
+    );
 }
 
 #[test]
@@ -105,5 +112,8 @@ fn random_casters_give_a_transient_then_straight_motion() {
         }
         peak_all = peak_all.max(peak);
     }
-    assert!(peak_all > 0.01, "no transient: peak yaw rate {peak_all} rad/s");
+    assert!(
+        peak_all > 0.01,
+        "no transient: peak yaw rate {peak_all} rad/s"
+    );
 }
