@@ -15,7 +15,6 @@ mod cmd_map;
 mod cmd_plan;
 mod cmd_run;
 mod cmd_sim;
-mod cmd_sim;
 mod cmd_store;
 mod progress;
 
@@ -46,8 +45,6 @@ enum Command {
     Map(cmd_map::MapArgs),
     /// Run the caster-dynamics simulator: single pushes and its speed benchmark.
     Sim(cmd_sim::SimArgs),
-    /// Run the caster-dynamics simulator: single pushes and its speed benchmark.
-    Sim(cmd_sim::SimArgs),
     /// Convert a recorded log (ROS 2 bag or Foxglove JSON MCAP) into an experience library.
     Import(cmd_store::ImportArgs),
     /// Summarise an experience library.
@@ -65,7 +62,6 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Run(a) => cmd_run::run(&a),
         Command::Bench(a) => cmd_bench::run(a),
         Command::Map(a) => cmd_map::run(a),
-        Command::Sim(a) => cmd_sim::run(a),
         Command::Sim(a) => cmd_sim::run(a),
         Command::Import(a) => cmd_store::run_import(a),
         Command::Inspect(a) => cmd_store::run_inspect(a),
