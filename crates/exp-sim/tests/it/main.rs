@@ -2,7 +2,11 @@
 //! the physical law it checks, its expected value and why the tolerance is what it is
 //! (behaviour numbers refer to the "Behaviours a correct simulator shows" list of the notes).
 
-#![allow(clippy::unwrap_used, clippy::missing_panics_doc, clippy::must_use_candidate)] // test helpers: a failed setup should panic
+#![allow(
+    clippy::unwrap_used,
+    clippy::missing_panics_doc,
+    clippy::must_use_candidate
+)] // test helpers: a failed setup should panic
 mod casters;
 mod coast;
 mod contact;

@@ -53,6 +53,18 @@ fn unknown_names_list_the_builtins() {
     );
 }
 
+/// The error and its sources, as the CLI prints them (`{:#}`).
+fn chain(e: &dyn std::error::Error) -> String {
+    let mut s = e.to_string();
+    let mut cur = e.source();
+    while let Some(c) = cur {
+        s.push_str(": ");
+        s.push_str(&c.to_string());
+        cur = c.source();
+    }
+    s
+}
+
 fn with(find: &str, replace: &str) -> String {
     let text = include_str!("../../../../fixtures/objects/tray-cart.toml");
     assert!(text.contains(find), "{find}");
@@ -89,16 +101,14 @@ fn malformed_files_name_the_field() {
         ),
     ];
     for (text, needle) in cases {
-        let e = ObjectSpec::from_toml_str(&text, "bad.toml")
-            .unwrap_err()
-            .to_string();
+        let e = chain(&ObjectSpec::from_toml_str(&text, "bad.toml").unwrap_err());
         assert!(
             e.contains("bad.toml") && e.contains(needle),
             "{needle}: {e}"
         );
     }
     let e = ObjectSpec::resolve(concat!(env!("CARGO_MANIFEST_DIR"), "/Cargo.toml")).unwrap_err();
-    assert!(e.to_string().contains("Cargo.toml"), "{e}");
+    assert!(chain(&e).contains("Cargo.toml"), "{e}");
 }
 
 #[test]
