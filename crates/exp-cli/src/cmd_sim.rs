@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::Context as _;
 use clap::{Args, Subcommand};
-use exp_core::{Global, Map, Object, Se2};
+use exp_core::{Global, Map, Object, Se2, World as _};
 use exp_sim::bench::run_bench;
 use exp_sim::{ObjectSpec, PushSample, PushSpec, SimConfig, SimWorld, run_push};
 use exp_store::log::{FoxgloveLogWriter, LogTopics};
@@ -124,6 +124,22 @@ fn push(a: &PushArgs) -> anyhow::Result<()> {
         ..PushSpec::default()
     };
     let mut samples: Vec<PushSample> = Vec::new();
+    if a.record.is_some() {
+        // A log needs the object at rest before the push (the importer segments pushes by
+        // rest): record half a second of standing still with the robot at its start pose.
+        let start = exp_sim::push::start_pose(&world, &world.object_pose(), &push)?;
+        world.set_robot_pose(&start)?;
+        for _ in 0..25 {
+            let o = world.observe();
+            samples.push(PushSample {
+                time_secs: o.time_secs,
+                robot: o.robot,
+                object: o.object,
+                command: exp_core::Action::stop(),
+            });
+            world.advance(a.sample_secs)?;
+        }
+    }
     let out = run_push(&mut world, &push, |s| {
         if a.record.is_some() {
             samples.push(*s);
@@ -131,6 +147,17 @@ fn push(a: &PushArgs) -> anyhow::Result<()> {
     })
     .context("the push failed")?;
     if let Some(path) = &a.record {
+        // ...and half a second at rest after it.
+        for _ in 0..25 {
+            world.advance(a.sample_secs)?;
+            let o = world.observe();
+            samples.push(PushSample {
+                time_secs: o.time_secs,
+                robot: o.robot,
+                object: o.object,
+                command: exp_core::Action::stop(),
+            });
+        }
         record(path, &spec, &world, &samples)
             .with_context(|| format!("cannot write the log {}", path.display()))?;
     }
