@@ -102,6 +102,7 @@ pub fn run(args: SimArgs) -> anyhow::Result<()> {
     }
 }
 
+#[allow(clippy::too_many_lines)] // argument plumbing, the run, the log and the report in order
 fn push(a: &PushArgs) -> anyhow::Result<()> {
     let spec = ObjectSpec::resolve(&a.object)?;
     let map = a
