@@ -109,6 +109,13 @@ pub struct ExpRrtConfig {
     pub transits: bool,
     /// Settings of the transit planner.
     pub transit: TransitConfig,
+    /// From every node added to the tree (and from the root), try the experiences whose
+    /// projected mean lands in the goal region, best first, before the next sample (default
+    /// `true`). Eq. 3 is dominated by distance near the goal (a node 7 cm away and 0.36 rad
+    /// off beats one 30 cm away and aligned), so without this step the tree keeps
+    /// reaching the goal position at the wrong heading; with it, the goal is reached as soon
+    /// as one learned push leads into the region. `false` is the paper's plain loop.
+    pub goal_connect: bool,
 }
 
 impl Default for ExpRrtConfig {
@@ -127,6 +134,7 @@ impl Default for ExpRrtConfig {
             collision_step_m: 0.05,
             transits: true,
             transit: TransitConfig::default(),
+            goal_connect: true,
         }
     }
 }
@@ -336,6 +344,8 @@ pub struct ExpRrtPlanner {
     robot: PlacedShape,
     primitives: Vec<Primitive>,
     filtered_out: Vec<u32>,
+    /// The farthest any usable experience moves the object's mean, metres.
+    reach_m: f64,
 }
 
 impl ExpRrtPlanner {
@@ -369,6 +379,10 @@ impl ExpRrtPlanner {
             checker: MapChecker::new(map),
             object,
             robot,
+            reach_m: primitives
+                .iter()
+                .map(|p| p.mean.position().coords.norm())
+                .fold(0.0, f64::max),
             primitives,
             filtered_out,
             config,
@@ -592,6 +606,7 @@ impl ExpRrtPlanner {
             words: self.primitives.len().div_ceil(64),
             untried: self.primitives.len() as u64,
             sims: vec![0.0; self.primitives.len()],
+            goal: goal_region,
             counters: Counters::default(),
         };
         let max_iterations = self
@@ -875,7 +890,68 @@ struct PushExtender<'p> {
     words: usize,
     untried: u64,
     sims: Vec<f64>,
+    goal: PoseGoal,
     counters: Counters,
+}
+
+impl PushExtender<'_> {
+    fn is_tried(&self, base: usize, i: usize) -> bool {
+        self.tried[base + i / 64] & (1 << (i % 64)) != 0
+    }
+
+    /// Marks candidate `i` from the node as tried and checks it fully: the push (sigma
+    /// points, swept footprints) and the robot's transit to its start. The new node and its
+    /// edge if it passes.
+    fn try_candidate(
+        &mut self,
+        i: usize,
+        base: usize,
+        from: &NodeRef<'_, Se2<Global, Object>, PushEdge>,
+        robot_before: Option<Se2<Global, Robot>>,
+        rng: &mut DetRng,
+    ) -> Option<(Se2<Global, Object>, PushEdge)> {
+        let planner = self.planner;
+        let n = planner.primitives.len();
+        self.tried[base + i / 64] |= 1 << (i % 64);
+        self.untried -= 1;
+        let g_s: Se2<Global, Stationary> = from.state.retag();
+        if !planner.push_free(i, &g_s, &mut self.counters) {
+            return None;
+        }
+        let prim = &planner.primitives[i];
+        let robot_first = g_s * prim.robot_path[0];
+        let transit = match robot_before {
+            Some(from_robot) if planner.config.transits => {
+                let Some(t) = planner.transit_points(
+                    &from_robot,
+                    &robot_first,
+                    from.state,
+                    planner.config.transit.search_max_nodes,
+                    rng,
+                    &mut self.counters,
+                ) else {
+                    self.counters.transit_rejections += 1;
+                    return None;
+                };
+                t
+            }
+            _ => Vec::new(),
+        };
+        let robot_end = g_s * prim.robot_path[prim.robot_path.len() - 1];
+        self.untried += n as u64;
+        // Rebuilt from (x, y, theta) so the node equals the step's `expected.mean()` bit for
+        // bit.
+        let end = g_s * prim.mean;
+        Some((
+            Se2::new_unchecked(end.x(), end.y(), end.theta()),
+            PushEdge {
+                experience: prim.id,
+                primitive: i,
+                robot_end,
+                transit,
+            },
+        ))
+    }
 }
 
 impl Extender<Se2<Global, Object>> for PushExtender<'_> {
@@ -909,7 +985,7 @@ impl Extender<Se2<Global, Object>> for PushExtender<'_> {
             // The most similar untried candidate (ties to the lower index).
             let mut pick: Option<usize> = None;
             for i in 0..n {
-                if self.tried[base + i / 64] & (1 << (i % 64)) != 0 {
+                if self.is_tried(base, i) {
                     continue;
                 }
                 if pick.is_none_or(|j| self.sims[i] > self.sims[j]) {
@@ -917,45 +993,49 @@ impl Extender<Se2<Global, Object>> for PushExtender<'_> {
                 }
             }
             let i = pick?;
-            self.tried[base + i / 64] |= 1 << (i % 64);
-            self.untried -= 1;
-            if !planner.push_free(i, &g_s, &mut self.counters) {
+            if let Some(step) = self.try_candidate(i, base, &from, robot_before, rng) {
+                return Some(step);
+            }
+        }
+    }
+
+    /// Every untried experience whose projected mean lands in the goal region, best goal
+    /// distance first, fully checked (pushes and transit) until one passes.
+    fn connect_goal(
+        &mut self,
+        from: NodeRef<'_, Se2<Global, Object>, PushEdge>,
+        _goal: &Se2<Global, Object>,
+        rng: &mut DetRng,
+    ) -> Option<(Se2<Global, Object>, PushEdge)> {
+        let planner = self.planner;
+        if !planner.config.goal_connect {
+            return None;
+        }
+        let base = from.id.index() * self.words;
+        if self.tried.len() < base + self.words {
+            self.tried.resize(base + self.words, 0);
+        }
+        let g_s: Se2<Global, Stationary> = from.state.retag();
+        // A cheap reach test first: no experience moves the object farther than `reach`.
+        if from.state.distance(&self.goal.goal) > planner.reach_m + self.goal.tol_m {
+            return None;
+        }
+        let mut landing: Vec<(f64, usize)> = Vec::new();
+        for (i, p) in planner.primitives.iter().enumerate() {
+            if self.is_tried(base, i) {
                 continue;
             }
-            let prim = &planner.primitives[i];
-            let robot_first = g_s * prim.robot_path[0];
-            let transit = match robot_before {
-                Some(from_robot) if planner.config.transits => {
-                    let Some(t) = planner.transit_points(
-                        &from_robot,
-                        &robot_first,
-                        from.state,
-                        planner.config.transit.search_max_nodes,
-                        rng,
-                        &mut self.counters,
-                    ) else {
-                        self.counters.transit_rejections += 1;
-                        continue;
-                    };
-                    t
-                }
-                _ => Vec::new(),
-            };
-            let robot_end = g_s * prim.robot_path[prim.robot_path.len() - 1];
-            self.untried += n as u64;
-            // Rebuilt from (x, y, theta) so the node equals the step's `expected.mean()`
-            // bit for bit.
-            let end = g_s * prim.mean;
-            return Some((
-                Se2::new_unchecked(end.x(), end.y(), end.theta()),
-                PushEdge {
-                    experience: prim.id,
-                    primitive: i,
-                    robot_end,
-                    transit,
-                },
-            ));
+            let end = g_s * p.mean;
+            let end: Se2<Global, Object> = end.retag();
+            if self.goal.is_satisfied(&end) {
+                landing.push((self.goal.distance(&end), i));
+            }
         }
+        landing.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let robot_before = from.incoming.map(|e| e.robot_end).or(self.robot_start);
+        landing
+            .into_iter()
+            .find_map(|(_, i)| self.try_candidate(i, base, &from, robot_before, rng))
     }
 
     fn is_exhausted(&self) -> bool {

@@ -14,7 +14,8 @@
 //! One iteration: draw the goal with probability `goal_bias`, otherwise a random state (the
 //! paper's "a random pose with probability p, the goal with 1 - p": `p = 1 - goal_bias`);
 //! find the closest node; extend it toward the sample; keep the new state if it is valid; stop
-//! when it satisfies the goal. Every random choice comes from the generator passed in, so one
+//! when it satisfies the goal. An extender may also offer a direct step into the goal region
+//! from each node just added ([`Extender::connect_goal`]; none by default). Every random choice comes from the generator passed in, so one
 //! seed gives one tree.
 //!
 //! ```
@@ -342,6 +343,20 @@ pub trait Extender<S> {
         toward: &S,
         rng: &mut DetRng,
     ) -> Option<(S, Self::Payload)>;
+
+    /// A direct step from a node just added to the tree (and from the root) into the goal
+    /// region, tried before the next sample is drawn: `goal` is the region's
+    /// [`GoalRegion::sample_goal`]. The search keeps the step only if its state is valid and
+    /// satisfies the goal. Default: none (plain RRT, where only goal samples reach the goal).
+    fn connect_goal(
+        &mut self,
+        from: NodeRef<'_, S, Self::Payload>,
+        goal: &S,
+        rng: &mut DetRng,
+    ) -> Option<(S, Self::Payload)> {
+        let _ = (from, goal, rng);
+        None
+    }
 
     /// Whether no node can ever be extended again (for extenders that remember what they
     /// tried). The search then stops with [`SearchFailure::Exhausted`].
@@ -673,6 +688,7 @@ impl<Sm, Cn, Ex, Go, Va, Te> Rrt<Sm, Cn, Ex, Go, Va, Te> {
             return finish(tree, Ok(NodeId::ROOT), Some(best), 0);
         }
         let mut iterations = 0u64;
+        let mut fresh = Some(NodeId::ROOT);
         loop {
             let progress = Progress {
                 nodes: tree.len(),
@@ -690,6 +706,21 @@ impl<Sm, Cn, Ex, Go, Va, Te> Rrt<Sm, Cn, Ex, Go, Va, Te> {
                     Some(best),
                     iterations,
                 );
+            }
+            if let Some(node) = fresh.take()
+                && let Some((state, payload)) =
+                    self.extender
+                        .connect_goal(tree.node(node), &goal_state, rng)
+                && self.validity.is_valid(&state)
+                && self.goal.is_satisfied(&state)
+            {
+                let d = self.goal.distance(&state);
+                let id = tree.push(state, node, payload);
+                self.closest.insert(id, &tree.states[id.index()]);
+                if d < best.1 {
+                    best = (id, d);
+                }
+                return finish(tree, Ok(id), Some(best), iterations);
             }
             iterations += 1;
             let sample = if self.goal_bias > 0.0 && rng.random::<f64>() < self.goal_bias {
@@ -716,6 +747,7 @@ impl<Sm, Cn, Ex, Go, Va, Te> Rrt<Sm, Cn, Ex, Go, Va, Te> {
             if reached {
                 return finish(tree, Ok(id), Some(best), iterations);
             }
+            fresh = Some(id);
         }
     }
 }
