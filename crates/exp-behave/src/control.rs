@@ -34,7 +34,7 @@ impl Default for DriveConfig {
             max_yaw_rate: 1.2,
             pos_tol_m: 0.01,
             yaw_tol_rad: 0.02,
-            waypoint_tol_m: 0.1,
+            waypoint_tol_m: 0.03,
             timeout_secs: 30.0,
         }
     }
@@ -144,15 +144,10 @@ pub fn follow_path<W: World, O: Observer + ?Sized>(
                 step(world, Action::stop(), cfg.dt_secs, observer)?;
                 return Ok(false);
             }
-            let mut cmd = pose_command(&robot, target, cfg);
-            if !last {
-                // Keep cruising speed through intermediate waypoints.
-                let v = cmd.vx.hypot(cmd.vy);
-                if v > 1e-9 && v < cfg.max_speed {
-                    cmd.vx *= cfg.max_speed / v;
-                    cmd.vy *= cfg.max_speed / v;
-                }
-            }
+            // Plain proportional control, also toward intermediate waypoints: the robot slows
+            // into every corner of the transit instead of cutting it (a cut corner is where
+            // a transit planned around the object would clip it).
+            let cmd = pose_command(&robot, target, cfg);
             step(world, cmd, cfg.dt_secs, observer)?;
         }
     }

@@ -13,7 +13,9 @@ use std::time::Instant;
 
 use exp_core::na::{Matrix3, Vector3};
 use exp_core::rng::DetRng;
-use exp_core::{Global, Library, Object, PoseGaussian, Robot, Se2, Stationary, World, wrap_angle};
+use exp_core::{
+    Action, Global, Library, Object, PoseGaussian, Robot, Se2, Stationary, World, wrap_angle,
+};
 use exp_rrt::{ExpRrtPlanner, Plan, PlanError};
 use serde::{Deserialize, Serialize};
 
@@ -48,6 +50,17 @@ pub struct ExecuteConfig {
     pub rest: RestConfig,
     /// Fold each executed push's observed outcome into the library's statistics.
     pub learn: bool,
+    /// How far the robot reverses after each push before its transit, metres (it retraces
+    /// the push, which it just drove through). Default 0.15.
+    pub backoff_m: f64,
+    /// The robot's straight final approach to each push start, metres: its transit ends this
+    /// far behind the start pose (when that spot is free). Default 0.25.
+    pub approach_m: f64,
+    /// The object counts as disturbed by a transit when it moved more than this, metres.
+    /// Default 0.03.
+    pub disturbance_m: f64,
+    /// ... or turned more than this, radians. Default 3 deg.
+    pub disturbance_rad: f64,
     /// Monitor each push (outcome test and safety re-check before pushing). Off, the first
     /// plan is executed blind, as an ablation.
     pub monitor: bool,
@@ -66,6 +79,10 @@ impl Default for ExecuteConfig {
             rest: RestConfig::default(),
             learn: false,
             monitor: true,
+            backoff_m: 0.15,
+            approach_m: 0.25,
+            disturbance_m: 0.03,
+            disturbance_rad: 3f64.to_radians(),
         }
     }
 }
@@ -111,6 +128,8 @@ pub enum ReplanReason {
     TransitBlocked,
     /// The plan ran out of steps without reaching the goal region.
     PlanExhausted,
+    /// The object moved while the robot travelled to the push start (it was bumped).
+    Disturbed,
     /// The next push, replayed from where the object really is, would not be collision-free
     /// (sigma points or swept footprints): pushing anyway is unsafe.
     PushUnsafe,
@@ -234,6 +253,8 @@ pub fn execute<W: World, O: Observer + ?Sized>(
 ) -> Result<ExecutionReport> {
     let floor = floor_matrix(&cfg.floor_std);
     let mut report = ExecutionReport::empty();
+    // Whether the robot stands against the object after a push (it backs off first).
+    let mut in_contact = false;
     let at_goal = |p: &Se2<Global, Object>| {
         p.distance(&goal) <= cfg.goal_tolerance_m && p.angle_to(&goal) <= cfg.goal_tolerance_rad
     };
@@ -274,19 +295,24 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                 }
                 continue 'replan;
             }
-            let Some((start, after)) = push_once(world, planner, &sequence, cfg, rng, observer)?
-            else {
-                if !note_replan(
-                    &mut report,
-                    ReplanReason::TransitBlocked,
-                    &world.observe(),
-                    cfg,
-                ) {
-                    break 'replan;
-                }
-                continue 'replan;
-            };
+            let after_push = std::mem::take(&mut in_contact);
+            let (start, after) =
+                match push_once(world, planner, &sequence, after_push, cfg, rng, observer)? {
+                    PushOutcome::Pushed { start, after } => (start, after),
+                    other => {
+                        let reason = if matches!(other, PushOutcome::Disturbed) {
+                            ReplanReason::Disturbed
+                        } else {
+                            ReplanReason::TransitBlocked
+                        };
+                        if !note_replan(&mut report, reason, &world.observe(), cfg) {
+                            break 'replan;
+                        }
+                        continue 'replan;
+                    }
+                };
             report.pushes += 1;
+            in_contact = true;
 
             if cfg.learn {
                 let start_s: Se2<Global, Stationary> = start.retag();
@@ -338,31 +364,90 @@ pub fn execute<W: World, O: Observer + ?Sized>(
 }
 
 /// Travels to the push start around the object where it is, replays the sequence's
-/// commands open loop and waits for rest. Returns the object's pose before and after, or
-/// `None` when no transit exists or the robot could not follow it.
+/// commands open loop and waits for rest.
 fn push_once<W: World, O: Observer + ?Sized>(
     world: &mut W,
     planner: &ExpRrtPlanner,
     sequence: &exp_core::Sequence,
+    after_push: bool,
     cfg: &ExecuteConfig,
     rng: &mut DetRng,
     observer: &mut O,
-) -> Result<Option<(Se2<Global, Object>, exp_core::Observation)>> {
+) -> Result<PushOutcome> {
+    // After a push the robot stands against the object: back off along the way it came
+    // before travelling, so the transit does not start (and slide) in contact.
+    if after_push && cfg.backoff_m > 0.0 {
+        let backoff_secs = cfg.backoff_m / cfg.drive.max_speed.min(0.25);
+        let n = (backoff_secs / cfg.drive.dt_secs).ceil() as usize;
+        let v = cfg.backoff_m / (n as f64 * cfg.drive.dt_secs);
+        for _ in 0..n {
+            step(
+                world,
+                Action {
+                    vx: -v,
+                    vy: 0.0,
+                    vtheta: 0.0,
+                },
+                cfg.drive.dt_secs,
+                observer,
+            )
+            .map_err(Error::world)?;
+        }
+        step(world, Action::stop(), cfg.drive.dt_secs, observer).map_err(Error::world)?;
+    }
     let now = world.observe();
     let push_start: Se2<Global, Robot> = now.object * sequence.start_robot_in_object();
-    let Some(path) = planner.plan_transit(&now.robot, &push_start, &now.object, rng) else {
-        return Ok(None);
+    // Travel to a staging pose behind the push start, clear of the object, then drive
+    // straight in along the push's own line: a transit that ends in contact range would
+    // otherwise be allowed to graze the object all the way.
+    let staging: Se2<Global, Robot> =
+        push_start * Se2::<Robot, Robot>::new_unchecked(-cfg.approach_m, 0.0, 0.0);
+    let via_staging =
+        cfg.approach_m > 0.0 && planner.check_robot_pose(&staging, &now.object).is_ok();
+    let goal = if via_staging { staging } else { push_start };
+    let Some(mut path) = planner.plan_transit(&now.robot, &goal, &now.object, rng) else {
+        return Ok(PushOutcome::TransitFailed);
     };
+    if via_staging {
+        path.push(push_start);
+    }
     if !follow_path(world, &path, &cfg.drive, observer).map_err(Error::world)? {
-        return Ok(None);
+        return Ok(PushOutcome::TransitFailed);
     }
     let start = world.observe().object;
+    if cfg.monitor
+        && (start.distance(&now.object) > cfg.disturbance_m
+            || start.angle_to(&now.object) > cfg.disturbance_rad)
+    {
+        tracing::info!(
+            moved_m = start.distance(&now.object),
+            turned_rad = start.angle_to(&now.object),
+            waypoints = path.len(),
+            "the object moved during the transit"
+        );
+        return Ok(PushOutcome::Disturbed);
+    }
     for a in sequence.actions() {
         step(world, a, sequence.dt_secs(), observer).map_err(Error::world)?;
     }
     let (after, _settled) =
         settle(world, sequence.dt_secs(), &cfg.rest, observer).map_err(Error::world)?;
-    Ok(Some((start, after)))
+    Ok(PushOutcome::Pushed { start, after })
+}
+
+/// What [`push_once`] did.
+enum PushOutcome {
+    /// The push was carried out.
+    Pushed {
+        /// The object's pose when the commands started.
+        start: Se2<Global, Object>,
+        /// The observation once the object came to rest.
+        after: exp_core::Observation,
+    },
+    /// No transit to the push start, or the robot could not follow it.
+    TransitFailed,
+    /// The object moved during the transit.
+    Disturbed,
 }
 
 /// Plans from the current observation, logging the time and the event; on failure sets

@@ -33,13 +33,9 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Learn, plan and execute end to end with built-in defaults (writes demo.svg, demo.mcap).
     Demo(cmd_demo::DemoArgs),
-    /// Learn an experience library by self-exploration in the simulator.
     Learn(cmd_learn::LearnArgs),
-    /// Plan and execute a transport task in the simulator, with re-planning.
     Run(cmd_run::RunArgs),
-    /// Benchmarks: `exp bench eval`, the paper's evaluation with ablations.
     Bench(cmd_bench::BenchArgs),
     /// Validate and summarise map files.
     Map(cmd_map::MapArgs),

@@ -1,4 +1,5 @@
 //! exp-cli end-to-end tests: one binary, a module per command.
 
 mod plan;
+mod run;
 mod store;

@@ -1,0 +1,308 @@
+//! `exp learn`, `exp run` and `exp bench eval` end to end, and their bad-input errors.
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+
+fn exp() -> Command {
+    Command::cargo_bin("exp").expect("the exp binary is built for the tests")
+}
+
+fn tmp() -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("exp-cli-run-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+/// An open 10 m x 6 m room with one pillar, written once per test process.
+fn room() -> PathBuf {
+    static P: OnceLock<PathBuf> = OnceLock::new();
+    P.get_or_init(|| {
+        let p = tmp().join("room.toml");
+        std::fs::write(
+            &p,
+            "name = \"room\"\n[bounds]\nmin = [0.0, 0.0]\nmax = [10.0, 6.0]\n\n[[obstacles]]\nkind = \"circle\"\ncenter = [5.0, 4.8]\nradius = 0.4\n",
+        )
+        .expect("write map");
+        p
+    })
+    .clone()
+}
+
+/// A small chair library learned by `exp learn` (8 directions, 4 replays), once per process.
+fn chair_library() -> PathBuf {
+    static P: OnceLock<PathBuf> = OnceLock::new();
+    P.get_or_init(|| {
+        let p = tmp().join("stool.mcap");
+        let out = exp()
+            .args([
+                "learn",
+                "--object",
+                "chair",
+                "--directions",
+                "8",
+                "--replays",
+                "4",
+                "--seed",
+                "4",
+                "--json",
+                "--out",
+            ])
+            .arg(&p)
+            .output()
+            .expect("run exp learn");
+        assert!(
+            out.status.success(),
+            "exp learn failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("learn prints JSON");
+        assert_eq!(v["object"], "chair");
+        assert!(v["experiences"].as_u64().unwrap_or(0) >= 16, "{v}");
+        p
+    })
+    .clone()
+}
+
+fn run_args(library: &Path, map: &Path, start: &str, goal: &str) -> Vec<String> {
+    ["run", "--object", "chair", "--library"]
+        .iter()
+        .map(ToString::to_string)
+        .chain([
+            library.display().to_string(),
+            "--map".into(),
+            map.display().to_string(),
+        ])
+        .chain([
+            "--start".into(),
+            start.into(),
+            "--goal".into(),
+            goal.into(),
+            "--seed".into(),
+            "1".into(),
+        ])
+        .collect()
+}
+
+#[test]
+fn learn_then_run_reaches_the_goal_safely_and_reports_json() {
+    let lib = chair_library();
+    let dir = tmp();
+    let svg = dir.join("run.svg");
+    let rec = dir.join("run.mcap");
+    let out = exp()
+        .args(run_args(&lib, &room(), "1.5,2,0", "7.5,2.5,0.3"))
+        .args(["--json", "--svg"])
+        .arg(&svg)
+        .arg("--record")
+        .arg(&rec)
+        .output()
+        .expect("run exp run");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("run prints JSON");
+    for key in [
+        "success",
+        "replans",
+        "pushes",
+        "collisions",
+        "final_error",
+        "plan_time_ms_total",
+        "failure",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key} in {v}");
+    }
+    assert!(v["final_error"]["dist_m"].is_f64() && v["final_error"]["yaw_rad"].is_f64());
+    assert_eq!(v["success"], true, "{v}");
+    assert!(out.status.success());
+    assert_eq!(v["collisions"], 0, "{v}");
+    assert!(v["final_error"]["dist_m"].as_f64().unwrap_or(1.0) <= 0.2);
+    assert!(v["pushes"].as_u64().unwrap_or(0) >= 1);
+    let svg_text = std::fs::read_to_string(&svg).expect("svg written");
+    assert!(svg_text.contains("executed object path"));
+    assert!(svg.with_extension("png").exists());
+    // The recording reads back through the importer: run -> log -> library.
+    let imported = dir.join("from-run.mcap");
+    exp()
+        .args(["import"])
+        .arg(&rec)
+        .args([
+            "--robot-topic",
+            "/robot/pose",
+            "--object-topic",
+            "/object/pose",
+            "--cmd-topic",
+            "/cmd_vel",
+            "--object",
+            "stool",
+            "--json",
+            "--out",
+        ])
+        .arg(&imported)
+        .assert()
+        .success();
+    assert!(imported.exists());
+}
+
+#[test]
+fn bad_inputs_get_one_clear_line_and_a_failure_code() {
+    let lib = chair_library();
+    let dir = tmp();
+    let check = |args: Vec<String>, needle: &str| {
+        let out = exp().args(&args).output().expect("run exp");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} succeeded");
+        assert!(
+            err.contains(needle),
+            "{args:?}: expected `{needle}` in: {err}"
+        );
+        assert!(
+            !err.contains("panicked") && !err.contains("RUST_BACKTRACE"),
+            "{err}"
+        );
+    };
+    // Missing library file.
+    check(
+        run_args(&dir.join("nope.mcap"), &room(), "1.5,2,0", "7.5,2.5,0"),
+        "nope.mcap",
+    );
+    // A library for another object.
+    let mut other = run_args(&lib, &room(), "1.5,2,0", "7.5,2.5,0");
+    other[2] = "stool".into();
+    check(other, "library is for `chair`");
+    // A map that does not parse.
+    let bad_map = dir.join("bad.toml");
+    std::fs::write(&bad_map, "name = \"bad\"\n[bounds]\nmin = [0.0, 0.0]\nmax = [5.0, 5.0]\n[[obstacles]]\nkind = \"blob\"\n").expect("write");
+    check(run_args(&lib, &bad_map, "1,1,0", "4,4,0"), "bad.toml");
+    // Start in collision, goal outside the map.
+    check(
+        run_args(&lib, &room(), "5.0,4.8,0", "7.5,2.5,0"),
+        "start pose",
+    );
+    check(run_args(&lib, &room(), "1.5,2,0", "20,2.5,0"), "goal pose");
+    // NaN and malformed numbers.
+    check(
+        run_args(&lib, &room(), "1.5,nan,0", "7.5,2.5,0"),
+        "y must be finite",
+    );
+    check(
+        run_args(&lib, &room(), "1.5,2", "7.5,2.5,0"),
+        "three comma-separated numbers",
+    );
+    // Unknown object.
+    check(
+        vec![
+            "learn".into(),
+            "--object".into(),
+            "sofa".into(),
+            "--out".into(),
+            dir.join("x.mcap").display().to_string(),
+        ],
+        "sofa",
+    );
+    // A corrupt library.
+    let corrupt = dir.join("corrupt.mcap");
+    std::fs::write(&corrupt, b"\x89MCAP0\r\nthis is not a library").expect("write");
+    check(
+        run_args(&corrupt, &room(), "1.5,2,0", "7.5,2.5,0"),
+        "corrupt.mcap",
+    );
+}
+
+#[test]
+fn every_command_has_help_with_an_example() {
+    for cmd in [
+        "learn", "run", "demo", "bench", "plan", "import", "inspect", "export", "sim", "map",
+    ] {
+        exp()
+            .args([cmd, "--help"])
+            .assert()
+            .success()
+            .stdout(predicate::str::contains("Usage"));
+    }
+    exp()
+        .args(["run", "--help"])
+        .assert()
+        .stdout(predicate::str::contains("Example"));
+    exp()
+        .args(["learn", "--help"])
+        .assert()
+        .stdout(predicate::str::contains("Example"));
+    exp()
+        .args(["demo", "--help"])
+        .assert()
+        .stdout(predicate::str::contains("Example"));
+}
+
+/// The CI smoke variant of the evaluation benchmark: one object, one map, a few trials.
+#[test]
+fn bench_eval_smoke_has_the_report_shape_and_no_collisions() {
+    let lib = chair_library();
+    let dir = tmp();
+    let maps = dir.join("maps");
+    std::fs::create_dir_all(&maps).expect("dir");
+    std::fs::copy(room(), maps.join("room.toml")).expect("copy map");
+    let libs = dir.join("libs");
+    std::fs::create_dir_all(&libs).expect("dir");
+    std::fs::copy(&lib, libs.join("chair.mcap")).expect("copy lib");
+    let out_dir = dir.join("bench");
+    let out = exp()
+        .args([
+            "bench",
+            "eval",
+            "--objects",
+            "chair",
+            "--trials",
+            "2",
+            "--jobs",
+            "2",
+            "--json",
+            "--variants",
+            "full,no-sigma",
+        ])
+        .arg("--maps")
+        .arg(&maps)
+        .arg("--libraries")
+        .arg(&libs)
+        .arg("--out")
+        .arg(&out_dir)
+        .output()
+        .expect("run exp bench eval");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    for key in [
+        "trials",
+        "success_rate",
+        "mean_replans",
+        "collisions",
+        "plan_time_ms_p50",
+        "plan_time_ms_p95",
+        "by_object",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    assert_eq!(v["trials"], 2);
+    assert_eq!(v["collisions"], 0, "{v}");
+    assert!(v["by_object"]["chair"]["success_rate"].is_f64());
+    for f in [
+        "results.json",
+        "results.md",
+        "success.png",
+        "plan_time.png",
+        "replans.png",
+        "ablations.png",
+        "ompl/chair_room.log",
+    ] {
+        assert!(out_dir.join(f).exists(), "{f} not written");
+    }
+    let log = std::fs::read_to_string(out_dir.join("ompl/chair_room.log")).expect("log");
+    assert!(
+        log.contains("2 planners")
+            && log.contains("exp-rrt_full")
+            && log.contains("runs per planner")
+    );
+}
