@@ -315,13 +315,8 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             in_contact = true;
 
             if cfg.learn {
-                let start_s: Se2<Global, Stationary> = start.retag();
-                let outcome = start_s.inverse() * after.object;
-                if let Some(e) = library.get_mut(planned_step.experience) {
-                    e.outcome.push(&outcome);
-                }
+                learn_outcome(library, planned_step.experience, &start, &after.object);
             }
-
             let expected: PoseGaussian<Global, Object> =
                 planned_step.expected.with_floor(&floor)?;
             let d2 = expected.mahalanobis_squared(&after.object);
@@ -448,6 +443,20 @@ enum PushOutcome {
     TransitFailed,
     /// The object moved during the transit.
     Disturbed,
+}
+
+/// Folds an executed push's outcome, relative to where the object really started, into the
+/// experience's statistics (learning while working).
+fn learn_outcome(
+    library: &mut Library,
+    experience: u32,
+    start: &Se2<Global, Object>,
+    end: &Se2<Global, Object>,
+) {
+    let start_s: Se2<Global, Stationary> = start.retag();
+    if let Some(e) = library.get_mut(experience) {
+        e.outcome.push(&(start_s.inverse() * *end));
+    }
 }
 
 /// Plans from the current observation, logging the time and the event; on failure sets

@@ -306,3 +306,29 @@ fn bench_eval_smoke_has_the_report_shape_and_no_collisions() {
             && log.contains("runs per planner")
     );
 }
+
+/// `--learn` folds every executed push into the library and saves it: the total number of
+/// observations grows by exactly the number of pushes, and nothing else changes.
+#[test]
+fn run_with_learn_updates_the_library_by_the_pushes_made() {
+    let lib = tmp().join("learn-copy.mcap");
+    std::fs::copy(chair_library(), &lib).expect("copy");
+    let before = exp_store::load_library(&lib).expect("load");
+    let out = exp()
+        .args(run_args(&lib, &room(), "1.5,2,0", "7.5,2.5,0.3"))
+        .args(["--json", "--learn"])
+        .output()
+        .expect("run");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let after = exp_store::load_library(&lib).expect("reload");
+    let count =
+        |l: &exp_core::Library| l.experiences.iter().map(|e| e.outcome.count()).sum::<u64>();
+    assert_eq!(
+        count(&after) - count(&before),
+        v["pushes"].as_u64().expect("pushes")
+    );
+    assert_eq!(after.experiences.len(), before.experiences.len());
+    for (a, b) in after.experiences.iter().zip(&before.experiences) {
+        assert_eq!(a.sequence, b.sequence);
+    }
+}
