@@ -653,6 +653,7 @@ pub fn decode_library_with(
     let capacity = usize::try_from(expected_count.min(1 << 20)).unwrap_or(0);
     let mut experiences = Vec::with_capacity(capacity);
     let mut compressions = Vec::new();
+    let mut decoder = mcapio::ChunkDecoder::new();
     for (ci, index) in chunk_indexes.iter().enumerate() {
         let chunk_err = |e: mcapio::ChunkError| e.into_error(path, ci, MAX_CHUNK_BYTES);
         let (chunk, data) =
@@ -662,9 +663,10 @@ pub fn decode_library_with(
         } else {
             chunk.compression.clone()
         });
-        let buf = mcapio::decompress_chunk(&chunk, data, MAX_CHUNK_BYTES, opts.verify_crcs)
+        let buf = decoder
+            .decompress(&chunk, data, MAX_CHUNK_BYTES, opts.verify_crcs)
             .map_err(chunk_err)?;
-        for rec in mcapio::chunk_records(&buf) {
+        for rec in mcapio::chunk_records(buf) {
             let rec = rec.map_err(|e| chunk_err(e.into()))?;
             let records::Record::Message { header, data } = rec else {
                 continue;

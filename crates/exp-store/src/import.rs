@@ -496,13 +496,13 @@ struct JsonTwist {
 fn decode_pose(kind: PoseType, data: &[u8], log_time: u64) -> Result<PoseSample, MessageError> {
     let (stamp, position, orientation) = match kind {
         PoseType::Odometry | PoseType::PoseStamped | PoseType::PoseWithCovarianceStamped => {
-            let m = match kind {
-                PoseType::Odometry => ros2::decode_odometry(data)?,
-                PoseType::PoseStamped => ros2::decode_pose_stamped(data)?,
-                _ => ros2::decode_pose_with_covariance_stamped(data)?,
+            let k = match kind {
+                PoseType::Odometry => ros2::PoseKind::Odometry,
+                PoseType::PoseStamped => ros2::PoseKind::PoseStamped,
+                _ => ros2::PoseKind::PoseWithCovarianceStamped,
             };
-            let stamp = m.header.stamp_ns().filter(|&t| t > 0);
-            (stamp, m.pose.position, m.pose.orientation)
+            let (stamp, pose) = ros2::decode_stamped_pose(k, data)?;
+            (stamp, pose.position, pose.orientation)
         }
         PoseType::FoxglovePoseInFrame => {
             let m: JsonPoseInFrame = serde_json::from_slice(data)?;
@@ -539,9 +539,8 @@ fn decode_command(
             (log_time, t.linear, t.angular)
         }
         CommandType::TwistStamped => {
-            let (h, t) = ros2::decode_twist_stamped(data)?;
-            let stamp = h.stamp_ns().filter(|&t| t > 0).unwrap_or(log_time);
-            (stamp, t.linear, t.angular)
+            let (stamp, t) = ros2::decode_stamped_twist(data)?;
+            (stamp.unwrap_or(log_time), t.linear, t.angular)
         }
         CommandType::JsonTwist => {
             let t: JsonTwist = serde_json::from_slice(data)?;
@@ -748,6 +747,7 @@ fn read_streams(path: &Path, bytes: &[u8], topics: &LogTopics) -> Result<Streams
         // Indexed read: only the chunks that hold our channels.
         let mut chunks: Vec<&mcap::records::ChunkIndex> = s.chunk_indexes.iter().collect();
         chunks.sort_by_key(|c| c.chunk_start_offset);
+        let mut decoder = mcapio::ChunkDecoder::new();
         for (ci, index) in chunks.iter().enumerate() {
             let relevant = index.message_index_offsets.is_empty()
                 || index
@@ -760,9 +760,10 @@ fn read_streams(path: &Path, bytes: &[u8], topics: &LogTopics) -> Result<Streams
             let chunk_err = |e: mcapio::ChunkError| e.into_error(path, ci, MAX_LOG_CHUNK_BYTES);
             let (chunk, data) =
                 mcapio::indexed_chunk(bytes, index, bytes.len()).map_err(chunk_err)?;
-            let buf = mcapio::decompress_chunk(&chunk, data, MAX_LOG_CHUNK_BYTES, true)
+            let buf = decoder
+                .decompress(&chunk, data, MAX_LOG_CHUNK_BYTES, true)
                 .map_err(chunk_err)?;
-            for rec in mcapio::chunk_records(&buf) {
+            for rec in mcapio::chunk_records(buf) {
                 let rec = rec.map_err(|e| chunk_err(e.into()))?;
                 let mcap::records::Record::Message { header, data } = rec else {
                     continue;

@@ -80,45 +80,72 @@ pub(crate) fn indexed_chunk<'a>(
     }
 }
 
-/// Decompresses a chunk's records (at most `max_uncompressed` bytes) and checks its CRC
-/// (unless `verify_crc` is false: fuzzing only).
-pub(crate) fn decompress_chunk<'a>(
-    header: &ChunkHeader,
-    data: &'a [u8],
-    max_uncompressed: u64,
-    verify_crc: bool,
-) -> Result<Cow<'a, [u8]>, ChunkError> {
-    if header.uncompressed_size > max_uncompressed {
-        return Err(ChunkError::TooLarge(header.uncompressed_size));
-    }
-    let size = usize::try_from(header.uncompressed_size)
-        .map_err(|_| ChunkError::TooLarge(header.uncompressed_size))?;
-    let out: Cow<'a, [u8]> = match header.compression.as_str() {
-        "" => Cow::Borrowed(data),
-        "zstd" => Cow::Owned(
-            zstd::bulk::decompress(data, size)
-                .map_err(|e| McapError::DecompressionError(e.to_string()))?,
-        ),
-        other => return Err(McapError::UnsupportedCompression(other.to_owned()).into()),
-    };
-    if out.len() != size {
-        return Err(McapError::DecompressionError(format!(
-            "chunk decompressed to {} bytes, its header says {size}",
-            out.len()
-        ))
-        .into());
-    }
-    if verify_crc && header.uncompressed_crc != 0 {
-        let calculated = crc32fast::hash(&out);
-        if calculated != header.uncompressed_crc {
-            return Err(McapError::BadChunkCrc {
-                saved: header.uncompressed_crc,
-                calculated,
-            }
-            .into());
+/// Decompresses chunks into one reused buffer (a log has thousands of chunks; a fresh
+/// allocation per chunk costs page faults).
+pub(crate) struct ChunkDecoder {
+    dctx: Option<zstd::bulk::Decompressor<'static>>,
+    buf: Vec<u8>,
+}
+
+impl ChunkDecoder {
+    pub(crate) fn new() -> Self {
+        Self {
+            dctx: None,
+            buf: Vec::new(),
         }
     }
-    Ok(out)
+
+    /// Decompresses a chunk's records (at most `max_uncompressed` bytes) and checks its
+    /// CRC (unless `verify_crc` is false: fuzzing only).
+    pub(crate) fn decompress<'a>(
+        &'a mut self,
+        header: &ChunkHeader,
+        data: &'a [u8],
+        max_uncompressed: u64,
+        verify_crc: bool,
+    ) -> Result<&'a [u8], ChunkError> {
+        if header.uncompressed_size > max_uncompressed {
+            return Err(ChunkError::TooLarge(header.uncompressed_size));
+        }
+        let size = usize::try_from(header.uncompressed_size)
+            .map_err(|_| ChunkError::TooLarge(header.uncompressed_size))?;
+        let out: &[u8] = match header.compression.as_str() {
+            "" => data,
+            "zstd" => {
+                let dctx = match &mut self.dctx {
+                    Some(d) => d,
+                    slot @ None => slot.insert(
+                        zstd::bulk::Decompressor::new()
+                            .map_err(|e| McapError::DecompressionError(e.to_string()))?,
+                    ),
+                };
+                self.buf.clear();
+                self.buf.reserve_exact(size);
+                dctx.decompress_to_buffer(data, &mut self.buf)
+                    .map_err(|e| McapError::DecompressionError(e.to_string()))?;
+                &self.buf
+            }
+            other => return Err(McapError::UnsupportedCompression(other.to_owned()).into()),
+        };
+        if out.len() != size {
+            return Err(McapError::DecompressionError(format!(
+                "chunk decompressed to {} bytes, its header says {size}",
+                out.len()
+            ))
+            .into());
+        }
+        if verify_crc && header.uncompressed_crc != 0 {
+            let calculated = crc32fast::hash(out);
+            if calculated != header.uncompressed_crc {
+                return Err(McapError::BadChunkCrc {
+                    saved: header.uncompressed_crc,
+                    calculated,
+                }
+                .into());
+            }
+        }
+        Ok(out)
+    }
 }
 
 /// The records inside a decompressed chunk.
@@ -137,6 +164,7 @@ pub(crate) fn for_each_linear_message<E>(
     mut f: impl FnMut(&Message<'_>) -> Result<(), E>,
 ) -> Result<Result<(), E>, ChunkError> {
     let mut channels = ChannelAccumulator::default();
+    let mut decoder = ChunkDecoder::new();
     let mut handle = |rec: Record<'_>,
                       channels: &mut ChannelAccumulator<'static>|
      -> Result<Option<E>, McapError> {
@@ -176,8 +204,8 @@ pub(crate) fn for_each_linear_message<E>(
     for rec in reader {
         match rec? {
             Record::Chunk { header, data } => {
-                let buf = decompress_chunk(&header, &data, max_uncompressed, true)?;
-                for inner in chunk_records(&buf) {
+                let buf = decoder.decompress(&header, &data, max_uncompressed, true)?;
+                for inner in chunk_records(buf) {
                     if let Some(e) = handle(inner?, &mut channels)? {
                         return Ok(Err(e));
                     }

@@ -228,6 +228,32 @@ impl<'a> Reader<'a> {
         }
     }
 
+    /// Skips a string without allocating (the import does not need frame ids).
+    fn skip_string(&mut self) -> Result<(), MessageError> {
+        let len = self.u32()? as usize;
+        if self.buf.len() - self.pos < len {
+            return Err(MessageError::CdrEof {
+                need: len,
+                at: self.pos,
+                len: self.buf.len(),
+            });
+        }
+        self.pos += len;
+        Ok(())
+    }
+
+    /// The header's stamp in nanoseconds (`None` for a zero or pre-1970 stamp), skipping
+    /// the frame id.
+    fn stamp(&mut self) -> Result<Option<u64>, MessageError> {
+        let sec = self.i32()?;
+        let nanosec = self.u32()?;
+        self.skip_string()?;
+        let sec = u64::try_from(sec).ok();
+        Ok(sec
+            .map(|s| s * 1_000_000_000 + u64::from(nanosec))
+            .filter(|&t| t > 0))
+    }
+
     fn skip_f64s(&mut self, n: usize) -> Result<(), MessageError> {
         // Aligned once; the array is contiguous.
         if n > 0 {
@@ -270,6 +296,33 @@ impl<'a> Reader<'a> {
             angular: self.vec3()?,
         })
     }
+}
+
+/// The pose message types the import reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum PoseKind {
+    Odometry,
+    PoseStamped,
+    PoseWithCovarianceStamped,
+}
+
+/// The stamp (ns, `None` when zero) and pose of a pose message, without allocating.
+pub(crate) fn decode_stamped_pose(
+    kind: PoseKind,
+    buf: &[u8],
+) -> Result<(Option<u64>, Pose), MessageError> {
+    let mut r = Reader::new(buf)?;
+    let stamp = r.stamp()?;
+    if kind == PoseKind::Odometry {
+        r.skip_string()?;
+    }
+    Ok((stamp, r.pose()?))
+}
+
+/// The stamp (ns, `None` when zero) and twist of a `TwistStamped`, without allocating.
+pub(crate) fn decode_stamped_twist(buf: &[u8]) -> Result<(Option<u64>, Twist), MessageError> {
+    let mut r = Reader::new(buf)?;
+    Ok((r.stamp()?, r.twist()?))
 }
 
 /// Decodes `geometry_msgs/msg/PoseStamped`.
@@ -515,6 +568,35 @@ mod tests {
             decode_pose_with_covariance_stamped(&encode_pose_with_covariance_stamped(&m, &cov))
                 .unwrap(),
             m
+        );
+    }
+
+    #[test]
+    fn fast_decoders_agree_with_the_full_ones() {
+        let m = sample();
+        let t = Twist {
+            linear: [0.1, 0.2, 0.3],
+            angular: [0.4, 0.5, 0.6],
+        };
+        let stamp = m.header.stamp_ns();
+        for (kind, bytes) in [
+            (PoseKind::PoseStamped, encode_pose_stamped(&m)),
+            (PoseKind::Odometry, encode_odometry(&m, "base_link", &t)),
+            (
+                PoseKind::PoseWithCovarianceStamped,
+                encode_pose_with_covariance_stamped(&m, &[0.0; 36]),
+            ),
+        ] {
+            assert_eq!(decode_stamped_pose(kind, &bytes).unwrap(), (stamp, m.pose));
+        }
+        let b = encode_twist_stamped(&m.header, &t);
+        assert_eq!(decode_stamped_twist(&b).unwrap(), (stamp, t));
+        let zero = PoseStamped::default();
+        assert_eq!(
+            decode_stamped_pose(PoseKind::PoseStamped, &encode_pose_stamped(&zero))
+                .unwrap()
+                .0,
+            None
         );
     }
 
