@@ -2,7 +2,8 @@
 //! `exp learn` writes it) and prints a summary per map, with the robot's transits.
 //!
 //! ```sh
-//! cargo run --release -p exp-rrt --example plan_library -- LIBRARY.mcap [PROBLEMS_PER_MAP] [SEED] [--no-transits] [--no-robot]
+//! cargo run --release -p exp-rrt --example plan_library -- LIBRARY.mcap [PROBLEMS_PER_MAP] [SEED] [--no-transits] [--no-robot] [--no-goal-connect] [--search-transit-nodes=N]
+//!     [--first-transit-nodes=N] [--why]
 //! ```
 //!
 //! Each problem gives the robot a start 0.75 m behind the object (when that pose is free),
@@ -74,10 +75,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .filter(|p| p.extension().is_some_and(|x| x == "toml"))
         .collect();
     paths.sort();
-    let config = ExpRrtConfig {
+    let mut config = ExpRrtConfig {
         transits,
         ..ExpRrtConfig::default()
     };
+    for f in &flags {
+        if let Some(v) = f.strip_prefix("--search-transit-nodes=") {
+            config.transit.search_max_nodes = v.parse()?;
+        }
+        if let Some(v) = f.strip_prefix("--first-transit-nodes=") {
+            config.transit.first_max_nodes = v.parse()?;
+        }
+        if *f == "--no-goal-connect" {
+            config.goal_connect = false;
+        }
+    }
     println!(
         "map        runs  success  total p50 / p95 ms  transit p50  pushes  nodes p50  inv  bad"
     );
@@ -96,7 +108,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
         let mut t = Tally::default();
         for (i, p) in problems.iter().enumerate() {
-            let behind: Se2<Global, Robot> = (p.start * Se2::<Object, Object>::new_unchecked(-0.75, 0.0, 0.0)).retag();
+            let behind: Se2<Global, Robot> =
+                (p.start * Se2::<Object, Object>::new_unchecked(-0.75, 0.0, 0.0)).retag();
             let robot = (with_robot && planner.check_robot_pose(&behind, &p.start).is_ok())
                 .then_some(behind);
             let report =
@@ -111,14 +124,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     t.found += 1;
                     t.pushes.push(plan.steps.len() as f64);
                     let verify = VerifyConfig::from(planner.config());
-                    if !check_plan(&map, &library, plan, &p.start, robot, &p.goal, transits, &verify)
-                        .is_empty()
+                    if !check_plan(
+                        &map, &library, plan, &p.start, robot, &p.goal, transits, &verify,
+                    )
+                    .is_empty()
                     {
                         t.violations += 1;
                     }
                 }
                 Err(exp_rrt::PlanError::InvalidPose { .. }) => t.invalid += 1,
-                Err(_) => {}
+                Err(e) => {
+                    if flags.iter().any(|a| *a == "--why") {
+                        eprintln!(
+                            "{} #{i}: {:?} -> {:?} robot {:?}: {e}",
+                            map.name,
+                            p.start.to_array(),
+                            p.goal.to_array(),
+                            robot.map(|r| r.to_array())
+                        );
+                    }
+                }
             }
         }
         t.print(&map.name);

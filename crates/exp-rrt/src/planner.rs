@@ -18,6 +18,13 @@
 //!   robot (or from the robot's start) to the push's start pose, around the object
 //!   ([`crate::transit`]).
 //!
+//! With [`ExpRrtConfig::goal_connect`] (default), every node added to the tree (and the
+//! root) is also tried against the goal directly: the experiences whose projected mean lands
+//! in the goal region, best goal distance first, each fully checked. Eq. 3 weighs the angle
+//! only by its cosine against a distance term that grows without bound near the goal, so the
+//! plain loop reaches the goal position at the wrong heading; this step does not change the
+//! closest node (still the exact maximum of Eq. 3) or what a valid push is.
+//!
 //! Each (node, experience) pair is tried at most once, so repeated goal samples do not add
 //! duplicate nodes and a tree that can grow no further stops with
 //! [`SearchFailure::Exhausted`](crate::SearchFailure::Exhausted).
@@ -607,6 +614,7 @@ impl ExpRrtPlanner {
             untried: self.primitives.len() as u64,
             sims: vec![0.0; self.primitives.len()],
             goal: goal_region,
+            transit_cache: Vec::new(),
             counters: Counters::default(),
         };
         let max_iterations = self
@@ -857,6 +865,7 @@ struct Counters {
     shape_checks: u64,
     transit_rejections: u64,
     transit_searches: u64,
+    transit_cache_hits: u64,
     transit_time: Duration,
 }
 
@@ -891,8 +900,16 @@ struct PushExtender<'p> {
     untried: u64,
     sims: Vec<f64>,
     goal: PoseGoal,
+    /// Recent transits: (node index, push start position) and what was found.
+    transit_cache: Vec<TransitKey>,
     counters: Counters,
 }
+
+/// A cached transit: (node index, push start position) and the waypoints found, if any.
+type TransitKey = ((usize, Point2<f64>), Option<Vec<Point2<f64>>>);
+
+/// How many recent transits [`PushExtender`] remembers.
+const TRANSIT_CACHE: usize = 64;
 
 impl PushExtender<'_> {
     fn is_tried(&self, base: usize, i: usize) -> bool {
@@ -922,14 +939,37 @@ impl PushExtender<'_> {
         let robot_first = g_s * prim.robot_path[0];
         let transit = match robot_before {
             Some(from_robot) if planner.config.transits => {
-                let Some(t) = planner.transit_points(
-                    &from_robot,
-                    &robot_first,
-                    from.state,
-                    planner.config.transit.search_max_nodes,
-                    rng,
-                    &mut self.counters,
-                ) else {
+                // Experiences pushing from the same side share their first robot pose, so
+                // the same transit is asked for again and again from one node.
+                let key = (from.id.index(), robot_first.position());
+                let cached = self
+                    .transit_cache
+                    .iter()
+                    .find(|(k, _)| k.0 == key.0 && (k.1 - key.1).norm_squared() < 1e-18)
+                    .map(|(_, t)| t.clone());
+                let found = if let Some(t) = cached {
+                    self.counters.transit_cache_hits += 1;
+                    t
+                } else {
+                    let t = planner.transit_points(
+                        &from_robot,
+                        &robot_first,
+                        from.state,
+                        if from.incoming.is_none() {
+                            planner.config.transit.first_max_nodes
+                        } else {
+                            planner.config.transit.search_max_nodes
+                        },
+                        rng,
+                        &mut self.counters,
+                    );
+                    if self.transit_cache.len() >= TRANSIT_CACHE {
+                        self.transit_cache.remove(0);
+                    }
+                    self.transit_cache.push((key, t.clone()));
+                    t
+                };
+                let Some(t) = found else {
                     self.counters.transit_rejections += 1;
                     return None;
                 };

@@ -56,10 +56,18 @@ pub struct TransitConfig {
     /// Largest tree for one transit planned on request ([`crate::ExpRrtPlanner::plan_transit`])
     /// (default 1500).
     pub max_nodes: usize,
-    /// Largest tree for a transit checked during the Exp-RRT search, where a failed transit
-    /// only rejects one candidate push (default 60; the straight segment and one-waypoint
-    /// detours around the object are tried first).
+    /// Largest tree for a transit checked during the Exp-RRT search between two pushes,
+    /// where a failed transit only rejects one candidate push (default 0: the straight
+    /// segment and the one-waypoint detours around the object only). The robot has just
+    /// pushed the object, so it stands next to it and a detour round it almost always does;
+    /// measured on a learned chair library (`BENCHMARKS.md`), a 60-node tree here cost 40%
+    /// of the median plan time and 2x at p95 without finding a single extra plan.
     pub search_max_nodes: usize,
+    /// Largest tree for the transit from the robot's start to a first push (default 300):
+    /// a re-plan starts the robot wherever execution left it, often not next to the object,
+    /// and there are at most a few distinct first-push start poses to try (the transits are
+    /// cached per node).
+    pub first_max_nodes: usize,
     /// Probability of sampling the transit's goal (default 0.2).
     pub goal_bias: f64,
     /// Longest straight edge the extender adds, metres (default 3.0).
@@ -73,7 +81,8 @@ impl Default for TransitConfig {
     fn default() -> Self {
         Self {
             max_nodes: 1500,
-            search_max_nodes: 60,
+            search_max_nodes: 0,
+            first_max_nodes: 300,
             goal_bias: 0.2,
             range_m: 3.0,
             contact_tolerance_m: 0.02,

@@ -171,3 +171,65 @@ fn shortcut_keeps_ends_and_validity() {
     assert!(short.windows(2).all(|w| valid(&w[0], &w[1])));
     assert!(shortcut::<P2>(&[], valid).is_empty());
 }
+
+/// 1-D steps of at most 1 toward the sample; `connect_goal` jumps straight to the goal when
+/// it is within `jump` (and counts its calls).
+struct Jumper {
+    jump: f64,
+    connects: usize,
+}
+
+impl Extender<f64> for Jumper {
+    type Payload = ();
+
+    fn extend(
+        &mut self,
+        from: NodeRef<'_, f64, ()>,
+        toward: &f64,
+        _: &mut DetRng,
+    ) -> Option<(f64, ())> {
+        Some((from.state + (toward - from.state).clamp(-1.0, 1.0), ()))
+    }
+
+    fn connect_goal(
+        &mut self,
+        from: NodeRef<'_, f64, ()>,
+        goal: &f64,
+        _: &mut DetRng,
+    ) -> Option<(f64, ())> {
+        self.connects += 1;
+        ((goal - from.state).abs() <= self.jump).then_some((*goal, ()))
+    }
+}
+
+#[test]
+fn connect_goal_is_tried_from_the_root_and_every_new_node() {
+    let distance = |a: &f64, b: &f64| (a - b).abs();
+    let solve = |jump: f64| {
+        let mut rrt = Rrt::new(
+            |rng: &mut DetRng| rng.random_range(-20.0..20.0),
+            LinearScan::new(distance),
+            Jumper { jump, connects: 0 },
+            ToleranceGoal::new(10.0, 1e-9, distance),
+        )
+        .with_goal_bias(0.0)
+        .with_termination(NodeLimit(100_000));
+        let search = rrt.solve(0.0, &mut rng_from_seed(5));
+        (search, rrt.extender.connects)
+    };
+    // Within reach of the root: found at once, in one step, with no sample drawn.
+    let (search, connects) = solve(10.0);
+    let path = search.path().unwrap();
+    assert_eq!(
+        (path.states.clone(), search.iterations, connects),
+        (vec![0.0, 10.0], 0, 1)
+    );
+    // A tolerance of 1e-9 is never hit by steps toward random samples: only the connection
+    // can reach it, from the first node within 3 of the goal; it was asked once per node.
+    let (search, connects) = solve(3.0);
+    let path = search.path().unwrap();
+    let last = path.states.len() - 1;
+    assert_eq!(path.states[last], 10.0);
+    assert!((path.states[last - 1] - 10.0).abs() <= 3.0);
+    assert_eq!(connects, search.tree.len() - 1);
+}
