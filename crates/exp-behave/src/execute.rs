@@ -34,9 +34,10 @@ pub struct ExecuteConfig {
     pub chi2_bound: f64,
     /// Standard deviations `(x m, y m, theta rad)` added to every expected distribution
     /// before the test: observation noise and what ten replays cannot see. Default
-    /// (0.03 m, 0.03 m, 3 deg).
+    /// (0.05 m, 0.05 m, 5 deg): the spread ten replays in a clean start underestimate once
+    /// the robot's approach adds its own alignment error.
     pub floor_std: [f64; 3],
-    /// Re-plans allowed before giving up. Default 10.
+    /// Re-plans allowed before giving up. Default 20.
     pub max_replans: usize,
     /// Pushes allowed before giving up. Default 120.
     pub max_pushes: usize,
@@ -50,8 +51,8 @@ pub struct ExecuteConfig {
     pub rest: RestConfig,
     /// Fold each executed push's observed outcome into the library's statistics.
     pub learn: bool,
-    /// How far the robot reverses after each push before its transit, metres (it retraces
-    /// the push, which it just drove through). Default 0.15.
+    /// How far the robot reverses after each push, once the object rests, metres (it
+    /// retraces the push, which it just drove through). Default 0.15.
     pub backoff_m: f64,
     /// The robot's straight final approach to each push start, metres: its transit ends this
     /// far behind the start pose (when that spot is free). Default 0.25.
@@ -70,8 +71,8 @@ impl Default for ExecuteConfig {
     fn default() -> Self {
         Self {
             chi2_bound: CHI2_3DOF_99,
-            floor_std: [0.03, 0.03, 3f64.to_radians()],
-            max_replans: 10,
+            floor_std: [0.05, 0.05, 5f64.to_radians()],
+            max_replans: 20,
             max_pushes: 120,
             goal_tolerance_m: 0.2,
             goal_tolerance_rad: std::f64::consts::PI / 9.0,
@@ -239,12 +240,15 @@ fn floor_matrix(std: &[f64; 3]) -> Matrix3<f64> {
 
 /// Carries out pushes from the world's current state until the object reaches `goal`.
 ///
-/// `library` must be the library the planner was built from; with `cfg.learn` every
+/// `planners` are tried in order for every (re-)plan; the one whose plan is being executed
+/// also checks its pushes and plans its transits. (A planner with a padded object
+/// footprint first, the bare footprint as fallback, keeps a clearance where there is room
+/// and still plans out of tight spots.) `library` must be the library they were built from; with `cfg.learn` every
 /// executed push's outcome (relative to where the object actually started) is folded into
 /// its experience's statistics. Every control tick is reported to `observer`.
 pub fn execute<W: World, O: Observer + ?Sized>(
     world: &mut W,
-    planner: &ExpRrtPlanner,
+    planners: &[&ExpRrtPlanner],
     library: &mut Library,
     goal: Se2<Global, Object>,
     cfg: &ExecuteConfig,
@@ -253,8 +257,6 @@ pub fn execute<W: World, O: Observer + ?Sized>(
 ) -> Result<ExecutionReport> {
     let floor = floor_matrix(&cfg.floor_std);
     let mut report = ExecutionReport::empty();
-    // Whether the robot stands against the object after a push (it backs off first).
-    let mut in_contact = false;
     let at_goal = |p: &Se2<Global, Object>| {
         p.distance(&goal) <= cfg.goal_tolerance_m && p.angle_to(&goal) <= cfg.goal_tolerance_rad
     };
@@ -265,7 +267,7 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             report.success = true;
             break;
         }
-        let Some(plan) = timed_plan(planner, &obs, &goal, rng, &mut report) else {
+        let Some((plan, planner)) = timed_plan(planners, &obs, &goal, rng, &mut report) else {
             break;
         };
 
@@ -295,24 +297,21 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                 }
                 continue 'replan;
             }
-            let after_push = std::mem::take(&mut in_contact);
-            let (start, after) =
-                match push_once(world, planner, &sequence, after_push, cfg, rng, observer)? {
-                    PushOutcome::Pushed { start, after } => (start, after),
-                    other => {
-                        let reason = if matches!(other, PushOutcome::Disturbed) {
-                            ReplanReason::Disturbed
-                        } else {
-                            ReplanReason::TransitBlocked
-                        };
-                        if !note_replan(&mut report, reason, &world.observe(), cfg) {
-                            break 'replan;
-                        }
-                        continue 'replan;
+            let (start, after) = match push_once(world, planner, &sequence, cfg, rng, observer)? {
+                PushOutcome::Pushed { start, after } => (start, after),
+                other => {
+                    let reason = if matches!(other, PushOutcome::Disturbed) {
+                        ReplanReason::Disturbed
+                    } else {
+                        ReplanReason::TransitBlocked
+                    };
+                    if !note_replan(&mut report, reason, &world.observe(), cfg) {
+                        break 'replan;
                     }
-                };
+                    continue 'replan;
+                }
+            };
             report.pushes += 1;
-            in_contact = true;
 
             if cfg.learn {
                 learn_outcome(library, planned_step.experience, &start, &after.object);
@@ -364,14 +363,64 @@ fn push_once<W: World, O: Observer + ?Sized>(
     world: &mut W,
     planner: &ExpRrtPlanner,
     sequence: &exp_core::Sequence,
-    after_push: bool,
     cfg: &ExecuteConfig,
     rng: &mut DetRng,
     observer: &mut O,
 ) -> Result<PushOutcome> {
+    let now = world.observe();
+    let push_start: Se2<Global, Robot> = now.object * sequence.start_robot_in_object();
+    // Travel to a staging pose behind the push start, clear of the object, then drive
+    // straight in along the push's own line: a transit that ends in contact range would
+    // otherwise be allowed to graze the object all the way.
+    let staging: Se2<Global, Robot> =
+        push_start * Se2::<Robot, Robot>::new_unchecked(-cfg.approach_m, 0.0, 0.0);
+    let via_staging =
+        cfg.approach_m > 0.0 && planner.check_robot_pose(&staging, &now.object).is_ok();
+    // The transit ends at the staging pose, stopped and aligned; then a straight drive in.
+    let mut legs: Vec<Vec<Se2<Global, Robot>>> = Vec::with_capacity(2);
+    if via_staging {
+        if let Some(p) = planner.plan_transit(&now.robot, &staging, &now.object, rng) {
+            legs.push(p);
+            legs.push(vec![staging, push_start]);
+        }
+    }
+    if legs.is_empty() {
+        let Some(p) = planner.plan_transit(&now.robot, &push_start, &now.object, rng) else {
+            tracing::info!("no transit to the push start");
+            return Ok(PushOutcome::TransitFailed);
+        };
+        legs.push(p);
+    }
+    for leg in &legs {
+        if !follow_path(world, leg, &cfg.drive, observer).map_err(Error::world)? {
+            tracing::info!(
+                waypoints = leg.len(),
+                "the robot could not follow its transit"
+            );
+            return Ok(PushOutcome::TransitFailed);
+        }
+    }
+    let start = world.observe().object;
+    if cfg.monitor
+        && (start.distance(&now.object) > cfg.disturbance_m
+            || start.angle_to(&now.object) > cfg.disturbance_rad)
+    {
+        tracing::info!(
+            moved_m = start.distance(&now.object),
+            turned_rad = start.angle_to(&now.object),
+            legs = legs.len(),
+            "the object moved during the transit"
+        );
+        return Ok(PushOutcome::Disturbed);
+    }
+    for a in sequence.actions() {
+        step(world, a, sequence.dt_secs(), observer).map_err(Error::world)?;
+    }
+    let (after, _settled) =
+        settle(world, sequence.dt_secs(), &cfg.rest, observer).map_err(Error::world)?;
     // After a push the robot stands against the object: back off along the way it came
-    // before travelling, so the transit does not start (and slide) in contact.
-    if after_push && cfg.backoff_m > 0.0 {
+    // so that planning and the next transit do not start (and slide) in contact.
+    if cfg.backoff_m > 0.0 {
         let backoff_secs = cfg.backoff_m / cfg.drive.max_speed.min(0.25);
         let n = (backoff_secs / cfg.drive.dt_secs).ceil() as usize;
         let v = cfg.backoff_m / (n as f64 * cfg.drive.dt_secs);
@@ -390,43 +439,6 @@ fn push_once<W: World, O: Observer + ?Sized>(
         }
         step(world, Action::stop(), cfg.drive.dt_secs, observer).map_err(Error::world)?;
     }
-    let now = world.observe();
-    let push_start: Se2<Global, Robot> = now.object * sequence.start_robot_in_object();
-    // Travel to a staging pose behind the push start, clear of the object, then drive
-    // straight in along the push's own line: a transit that ends in contact range would
-    // otherwise be allowed to graze the object all the way.
-    let staging: Se2<Global, Robot> =
-        push_start * Se2::<Robot, Robot>::new_unchecked(-cfg.approach_m, 0.0, 0.0);
-    let via_staging =
-        cfg.approach_m > 0.0 && planner.check_robot_pose(&staging, &now.object).is_ok();
-    let goal = if via_staging { staging } else { push_start };
-    let Some(mut path) = planner.plan_transit(&now.robot, &goal, &now.object, rng) else {
-        return Ok(PushOutcome::TransitFailed);
-    };
-    if via_staging {
-        path.push(push_start);
-    }
-    if !follow_path(world, &path, &cfg.drive, observer).map_err(Error::world)? {
-        return Ok(PushOutcome::TransitFailed);
-    }
-    let start = world.observe().object;
-    if cfg.monitor
-        && (start.distance(&now.object) > cfg.disturbance_m
-            || start.angle_to(&now.object) > cfg.disturbance_rad)
-    {
-        tracing::info!(
-            moved_m = start.distance(&now.object),
-            turned_rad = start.angle_to(&now.object),
-            waypoints = path.len(),
-            "the object moved during the transit"
-        );
-        return Ok(PushOutcome::Disturbed);
-    }
-    for a in sequence.actions() {
-        step(world, a, sequence.dt_secs(), observer).map_err(Error::world)?;
-    }
-    let (after, _settled) =
-        settle(world, sequence.dt_secs(), &cfg.rest, observer).map_err(Error::world)?;
     Ok(PushOutcome::Pushed { start, after })
 }
 
@@ -461,35 +473,43 @@ fn learn_outcome(
 
 /// Plans from the current observation, logging the time and the event; on failure sets
 /// the report's failure and returns `None`.
-fn timed_plan(
-    planner: &ExpRrtPlanner,
+fn timed_plan<'p>(
+    planners: &[&'p ExpRrtPlanner],
     obs: &exp_core::Observation,
     goal: &Se2<Global, Object>,
     rng: &mut DetRng,
     report: &mut ExecutionReport,
-) -> Option<Plan> {
+) -> Option<(Plan, &'p ExpRrtPlanner)> {
     let started = Instant::now();
-    let planned = planner.plan(obs.object, Some(obs.robot), *goal, rng);
-    let ms = started.elapsed().as_secs_f64() * 1e3;
-    report.plan_time_ms_total += ms;
-    match planned {
-        Ok(plan) => {
-            report.events.push(Event::Planned {
-                time_secs: obs.time_secs,
-                object: obs.object.to_array(),
-                steps: plan.steps.len(),
-                plan_time_ms: ms,
-            });
-            report.plans.push(plan.clone());
-            Some(plan)
-        }
-        Err(e) => {
-            report.failure = Some(Failure::NoPlan {
-                reason: plan_error_text(&e),
-            });
-            None
+    let mut last_error = None;
+    for planner in planners {
+        // A robot still touching the object is no valid transit start; execution plans
+        // the first transit itself then.
+        let robot = planner
+            .check_robot_pose(&obs.robot, &obs.object)
+            .is_ok()
+            .then_some(obs.robot);
+        match planner.plan(obs.object, robot, *goal, rng) {
+            Ok(plan) => {
+                let ms = started.elapsed().as_secs_f64() * 1e3;
+                report.plan_time_ms_total += ms;
+                report.events.push(Event::Planned {
+                    time_secs: obs.time_secs,
+                    object: obs.object.to_array(),
+                    steps: plan.steps.len(),
+                    plan_time_ms: ms,
+                });
+                report.plans.push(plan.clone());
+                return Some((plan, planner));
+            }
+            Err(e) => last_error = Some(e),
         }
     }
+    report.plan_time_ms_total += started.elapsed().as_secs_f64() * 1e3;
+    report.failure = Some(Failure::NoPlan {
+        reason: last_error.map_or_else(|| "no planner given".to_owned(), |e| plan_error_text(&e)),
+    });
+    None
 }
 
 /// Records a re-plan; returns false (with the failure set) when the limit is exceeded.

@@ -125,6 +125,49 @@ impl Footprint {
             .fold(0.0, f64::max)
     }
 
+    /// The footprint grown by `margin_m` on every side: circles get a larger radius, convex
+    /// polygons have every edge moved out by the margin (a mitred offset, which contains the
+    /// exact rounded offset). Planning with an inflated footprint keeps a clearance.
+    ///
+    /// ```
+    /// let square = exp_core::Footprint::rectangle(1.0, 1.0)?;
+    /// let grown = square.inflated(0.1);
+    /// assert!((grown.bounding_radius() - 0.6 * 2f64.sqrt()).abs() < 1e-12);
+    /// # Ok::<(), exp_core::Error>(())
+    /// ```
+    #[must_use]
+    pub fn inflated(&self, margin_m: f64) -> Self {
+        let parts = self
+            .parts
+            .iter()
+            .map(|p| match p {
+                ConvexPart::Circle { center, radius } => ConvexPart::Circle { center: *center, radius: radius + margin_m },
+                ConvexPart::Polygon { points } => {
+                    let n = points.len();
+                    let normal = |a: [f64; 2], b: [f64; 2]| {
+                        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+                        let l = dx.hypot(dy).max(f64::MIN_POSITIVE);
+                        // Outward for a counter-clockwise polygon.
+                        [dy / l, -dx / l]
+                    };
+                    let points = (0..n)
+                        .map(|i| {
+                            let prev = points[(i + n - 1) % n];
+                            let cur = points[i];
+                            let next = points[(i + 1) % n];
+                            let n1 = normal(prev, cur);
+                            let n2 = normal(cur, next);
+                            let k = margin_m / (1.0 + n1[0] * n2[0] + n1[1] * n2[1]).max(1e-9);
+                            [cur[0] + k * (n1[0] + n2[0]), cur[1] + k * (n1[1] + n2[1])]
+                        })
+                        .collect();
+                    ConvexPart::Polygon { points }
+                }
+            })
+            .collect();
+        Self { parts }
+    }
+
     /// The outline of each part as a closed polygon (circles as 24-gons), in the body frame,
     /// for drawing.
     #[must_use]

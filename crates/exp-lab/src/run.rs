@@ -10,8 +10,11 @@ use serde::Serialize;
 use crate::error::{Error, Result};
 
 /// Everything a run needs besides the object, library, map, start and goal.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct RunOptions {
+    /// Clearance the planner keeps around the object, metres: it plans with the object's
+    /// footprint inflated by this much (0 plans with the bare footprint). Default 0.03.
+    pub clearance_m: f64,
     /// The simulator.
     pub sim: SimConfig,
     /// The planner.
@@ -20,6 +23,18 @@ pub struct RunOptions {
     pub execute: ExecuteConfig,
     /// Seed of the world (caster angles, friction, noise) and of the planner.
     pub seed: u64,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            clearance_m: 0.03,
+            sim: SimConfig::default(),
+            planner: ExpRrtConfig::default(),
+            execute: ExecuteConfig::default(),
+            seed: 0,
+        }
+    }
 }
 
 /// One control tick of a run: the observation and the command sent after it.
@@ -161,7 +176,17 @@ pub fn run(
     let mut planner_cfg = opts.planner;
     planner_cfg.goal_tolerance_m = opts.execute.goal_tolerance_m;
     planner_cfg.goal_tolerance_rad = opts.execute.goal_tolerance_rad;
+    // The bare footprint checks start and goal and is the fallback planner; the padded one
+    // (clearance) is tried first.
     let planner = ExpRrtPlanner::new(library, map, planner_cfg)?;
+    let padded = if opts.clearance_m > 0.0 {
+        let mut lib = library.clone();
+        lib.object_footprint = library.object_footprint.inflated(opts.clearance_m);
+        Some(ExpRrtPlanner::new(&lib, map, planner_cfg)?)
+    } else {
+        None
+    };
+    let planners: Vec<&ExpRrtPlanner> = padded.iter().chain(std::iter::once(&planner)).collect();
     check_pose(&planner, "start", &start)?;
     check_pose(&planner, "goal", &goal)?;
     let robot_start = robot_start_near(&planner, library, &start, &goal)?;
@@ -181,7 +206,7 @@ pub fn run(
     let mut rng = rng_from_seed(exp_core::rng::substream_seed(opts.seed, 1));
     let report = execute(
         &mut world,
-        &planner,
+        &planners,
         library,
         goal,
         &opts.execute,

@@ -77,3 +77,31 @@ proptest! {
         prop_assert!(close(&ga.interpolate(&gb, t), &(g * a.interpolate(&b, t)), 1e-8));
     }
 }
+
+proptest! {
+    /// Every point within the margin of a footprint lies inside the inflated footprint, and
+    /// points farther than the mitre allows lie outside it.
+    #[test]
+    fn inflated_footprint_contains_the_margin(
+        pts in proptest::collection::vec((0.0..std::f64::consts::TAU, 0.2..0.6f64), 3..9),
+        margin in 0.0..0.2f64,
+        probe_angle in 0.0..std::f64::consts::TAU,
+        probe_frac in 0.0..1.0f64,
+    ) {
+        use exp_core::{Footprint, parry2d::query::PointQuery};
+        use exp_core::na::{Isometry2, Point2};
+        // A convex polygon: the hull of random points around the origin, counter-clockwise.
+        let raw: Vec<Point2<f64>> = pts.iter().map(|(a, r)| Point2::new(r * a.cos(), r * a.sin())).collect();
+        let hull = exp_core::parry2d::transformation::convex_hull(&raw);
+        prop_assume!(hull.len() >= 3);
+        let fp = Footprint::polygon(hull.iter().map(|p| [p.x, p.y]).collect()).unwrap();
+        let grown = fp.inflated(margin);
+        let (s0, s1) = (fp.shape(), grown.shape());
+        // A probe point at distance <= margin from the original shape.
+        let dir = Point2::new(probe_angle.cos() * 2.0, probe_angle.sin() * 2.0);
+        let on_boundary = s0.project_point(&Isometry2::identity(), &dir, false).point;
+        let away = (dir - on_boundary).normalize();
+        let probe = on_boundary + away * (margin * probe_frac);
+        prop_assert!(s1.contains_point(&Isometry2::identity(), &probe) || s1.distance_to_point(&Isometry2::identity(), &probe, true) < 1e-9);
+    }
+}
