@@ -378,11 +378,12 @@ fn push_once<W: World, O: Observer + ?Sized>(
         cfg.approach_m > 0.0 && planner.check_robot_pose(&staging, &now.object).is_ok();
     // The transit ends at the staging pose, stopped and aligned; then a straight drive in.
     let mut legs: Vec<Vec<Se2<Global, Robot>>> = Vec::with_capacity(2);
-    if via_staging {
-        if let Some(p) = planner.plan_transit(&now.robot, &staging, &now.object, rng) {
-            legs.push(p);
-            legs.push(vec![staging, push_start]);
-        }
+    if let Some(p) = via_staging
+        .then(|| planner.plan_transit(&now.robot, &staging, &now.object, rng))
+        .flatten()
+    {
+        legs.push(p);
+        legs.push(vec![staging, push_start]);
     }
     if legs.is_empty() {
         let Some(p) = planner.plan_transit(&now.robot, &push_start, &now.object, rng) else {
