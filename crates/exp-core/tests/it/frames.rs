@@ -88,7 +88,7 @@ proptest! {
         probe_angle in 0.0..std::f64::consts::TAU,
         probe_frac in 0.0..1.0f64,
     ) {
-        use exp_core::{Footprint, parry2d::query::PointQuery};
+        use exp_core::Footprint;
         use exp_core::na::{Isometry2, Point2};
         // A convex polygon: the hull of random points around the origin, counter-clockwise.
         let raw: Vec<Point2<f64>> = pts.iter().map(|(a, r)| Point2::new(r * a.cos(), r * a.sin())).collect();
