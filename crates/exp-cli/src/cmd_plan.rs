@@ -53,7 +53,7 @@ fn ms(d: std::time::Duration) -> f64 {
     d.as_secs_f64() * 1e3
 }
 
-pub fn run(args: PlanArgs) -> anyhow::Result<()> {
+pub fn run(args: &PlanArgs) -> anyhow::Result<()> {
     let map =
         Map::load(&args.map).with_context(|| format!("invalid map {}", args.map.display()))?;
     let library = exp_store::load_library(&args.library)

@@ -62,7 +62,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Import(a) => cmd_store::run_import(a),
         Command::Inspect(a) => cmd_store::run_inspect(a),
         Command::Export(a) => cmd_store::run_export(a),
-        Command::Plan(a) => cmd_plan::run(a),
+        Command::Plan(a) => cmd_plan::run(&a),
     }
 }
 

@@ -141,7 +141,10 @@ impl Footprint {
             .parts
             .iter()
             .map(|p| match p {
-                ConvexPart::Circle { center, radius } => ConvexPart::Circle { center: *center, radius: radius + margin_m },
+                ConvexPart::Circle { center, radius } => ConvexPart::Circle {
+                    center: *center,
+                    radius: radius + margin_m,
+                },
                 ConvexPart::Polygon { points } => {
                     let n = points.len();
                     let normal = |a: [f64; 2], b: [f64; 2]| {
