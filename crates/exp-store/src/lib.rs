@@ -15,6 +15,11 @@
 //! - [`log::FoxgloveLogWriter`]: writes a run in the Foxglove JSON layout that
 //!   [`import_log`] reads back (and Foxglove opens); [`foxglove`] has the JSON Schemas.
 //!
+//! Performance, measured with `cargo bench -p exp-store --bench store` (criterion medians,
+//! shared 2-core machine): opening a library of 10,000 experiences of 40 samples (35 MB)
+//! takes about 120 ms, linear in size (11 ms for 1,000, 33 ms for 3,000); importing a
+//! generated 315 MB ROS 2 bag runs at about 120 MiB/s on one core.
+//!
 //! ```
 //! use exp_core::{Action, Experience, Footprint, Global, Library, Object, Provenance, Robot,
 //!                Se2, Sequence, Welford};
