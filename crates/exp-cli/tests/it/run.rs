@@ -332,3 +332,102 @@ fn run_with_learn_updates_the_library_by_the_pushes_made() {
         assert_eq!(a.sequence, b.sequence);
     }
 }
+
+/// `exp sim push` and `exp sim bench` print the JSON the simulator issue specifies, and a
+/// recorded push imports as one experience.
+#[test]
+fn sim_push_and_bench_print_their_json() {
+    let rec = tmp().join("push.mcap");
+    let out = exp()
+        .args([
+            "sim",
+            "push",
+            "--object",
+            "chair",
+            "--dir-deg",
+            "0",
+            "--offset-m",
+            "0.0",
+            "--speed",
+            "0.3",
+            "--duration",
+            "3",
+            "--seed",
+            "7",
+            "--json",
+            "--record",
+        ])
+        .arg(&rec)
+        .output()
+        .expect("run exp sim push");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    for key in [
+        "object_start",
+        "object_final",
+        "robot_final",
+        "collisions",
+        "sim_secs",
+        "wall_secs",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key} in {v}");
+    }
+    assert_eq!(v["collisions"], 0);
+    let moved =
+        v["object_final"][0].as_f64().expect("x") - v["object_start"][0].as_f64().expect("x");
+    assert!(
+        (0.6..1.4).contains(&moved),
+        "a 3 s push at 0.3 m/s moved the chair {moved} m"
+    );
+    let lib = tmp().join("push-lib.mcap");
+    let out = exp()
+        .arg("import")
+        .arg(&rec)
+        .args([
+            "--robot-topic",
+            "/robot/pose",
+            "--object-topic",
+            "/object/pose",
+            "--cmd-topic",
+            "/cmd_vel",
+            "--object",
+            "chair",
+            "--json",
+            "--out",
+        ])
+        .arg(&lib)
+        .output()
+        .expect("run exp import");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        exp_store::load_library(&lib)
+            .expect("library")
+            .experiences
+            .len(),
+        1
+    );
+
+    let out = exp()
+        .args(["sim", "bench", "--object", "chair", "--secs", "1", "--json"])
+        .output()
+        .expect("run exp sim bench");
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    for key in [
+        "dt_secs",
+        "sim_secs",
+        "wall_secs",
+        "steps_per_sec",
+        "real_time_factor",
+    ] {
+        assert!(v[key].as_f64().is_some_and(|x| x > 0.0), "{key} in {v}");
+    }
+}
