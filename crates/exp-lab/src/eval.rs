@@ -147,6 +147,38 @@ pub struct TrialResult {
     pub sim_secs: f64,
 }
 
+impl TrialResult {
+    fn not_started(
+        subject: &Subject,
+        map: &Map,
+        trial: usize,
+        variant: Variant,
+        p: &Problem,
+        e: &crate::Error,
+    ) -> Self {
+        Self {
+            object: subject.spec.name.clone(),
+            map: map.name.clone(),
+            trial,
+            variant,
+            start: p.start.to_array(),
+            goal: p.goal.to_array(),
+            success: false,
+            replans: 0,
+            pushes: 0,
+            collisions: 0,
+            first_plan_found: false,
+            first_plan_ms: f64::NAN,
+            plan_times_ms: Vec::new(),
+            first_plan_nodes: 0,
+            final_dist_m: p.start.distance(&p.goal),
+            final_yaw_rad: p.start.angle_to(&p.goal),
+            failure: Some(format!("not started: {e}")),
+            sim_secs: 0.0,
+        }
+    }
+}
+
 /// Draws the problems of one map for one object.
 #[must_use]
 pub fn problems(map: &Map, subject: &Subject, cfg: &EvalConfig, map_index: usize) -> Vec<Problem> {
@@ -189,7 +221,15 @@ pub fn evaluate(
             );
             variant.apply(&mut opts);
             let mut library = subject.library.clone();
-            let out = run(&subject.spec, &mut library, map, p.start, p.goal, &opts)?;
+            let out = match run(&subject.spec, &mut library, map, p.start, p.goal, &opts) {
+                Ok(out) => out,
+                // A trial that cannot even start (no usable experience, no place for the
+                // robot) is a failed trial, not the end of the benchmark.
+                Err(e) => {
+                    progress();
+                    return Ok(TrialResult::not_started(subject, map, ti, variant, &p, &e));
+                }
+            };
             progress();
             let plan_times_ms: Vec<f64> = out
                 .report
