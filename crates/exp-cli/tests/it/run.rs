@@ -66,6 +66,22 @@ fn chair_library() -> PathBuf {
     .clone()
 }
 
+/// `exp import` of a recorded chair run with the topics `exp run --record` writes.
+fn import(log: &Path, out: &Path) -> Command {
+    let mut c = exp();
+    c.arg("import").arg(log);
+    c.args([
+        "--robot-topic",
+        "/robot/pose",
+        "--object-topic",
+        "/object/pose",
+        "--cmd-topic",
+        "/cmd_vel",
+    ]);
+    c.args(["--object", "chair", "--json", "--out"]).arg(out);
+    c
+}
+
 fn run_args(library: &Path, map: &Path, start: &str, goal: &str) -> Vec<String> {
     ["run", "--object", "chair", "--library"]
         .iter()
@@ -123,24 +139,7 @@ fn learn_then_run_reaches_the_goal_safely_and_reports_json() {
     assert!(svg.with_extension("png").exists());
     // The recording reads back through the importer: run -> log -> library.
     let imported = dir.join("from-run.mcap");
-    exp()
-        .args(["import"])
-        .arg(&rec)
-        .args([
-            "--robot-topic",
-            "/robot/pose",
-            "--object-topic",
-            "/object/pose",
-            "--cmd-topic",
-            "/cmd_vel",
-            "--object",
-            "stool",
-            "--json",
-            "--out",
-        ])
-        .arg(&imported)
-        .assert()
-        .success();
+    import(&rec, &imported).assert().success();
     assert!(imported.exists());
 }
 
@@ -384,24 +383,7 @@ fn sim_push_and_bench_print_their_json() {
         "a 3 s push at 0.3 m/s moved the chair {moved} m"
     );
     let lib = tmp().join("push-lib.mcap");
-    let out = exp()
-        .arg("import")
-        .arg(&rec)
-        .args([
-            "--robot-topic",
-            "/robot/pose",
-            "--object-topic",
-            "/object/pose",
-            "--cmd-topic",
-            "/cmd_vel",
-            "--object",
-            "chair",
-            "--json",
-            "--out",
-        ])
-        .arg(&lib)
-        .output()
-        .expect("run exp import");
+    let out = import(&rec, &lib).output().expect("run exp import");
     assert!(
         out.status.success(),
         "{}",
