@@ -72,6 +72,30 @@ struct EvalArgs {
     out: Option<PathBuf>,
 }
 
+/// The current UTC time as `YYYY-MM-DD HH:MM:SS` (for the OMPL log header).
+fn utc_now() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let (days, rem) = (secs / 86_400, secs % 86_400);
+    // Howard Hinnant's civil_from_days.
+    let z = days as i64 + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!(
+        "{y:04}-{m:02}-{d:02} {:02}:{:02}:{:02}",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
+}
+
 fn parse_variant(s: &str) -> anyhow::Result<Variant> {
     Variant::ALL
         .into_iter()
@@ -218,7 +242,7 @@ fn write_outputs(
     write("results.md", &exp_lab::eval::markdown(report))?;
     let host = std::fs::read_to_string("/etc/hostname")
         .map_or_else(|_| "localhost".to_owned(), |h| h.trim().to_owned());
-    let date = std::env::var("EXP_BENCH_DATE").unwrap_or_else(|_| "unknown".to_owned());
+    let date = utc_now();
     for (name, text) in exp_lab::eval::ompl_logs(results, seed, &host, &date) {
         write(&format!("ompl/{name}"), &text)?;
     }

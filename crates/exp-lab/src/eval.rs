@@ -465,7 +465,8 @@ pub fn markdown(rep: &Report) -> String {
     s
 }
 
-/// Per-run results in OMPL's benchmark log format (the one `ompl_benchmark_statistics.py`
+/// Per-run results in OMPL's benchmark log format (the optional version and CPU-info
+/// lines left out, so that old and new versions of the parser read it) (the one `ompl_benchmark_statistics.py`
 /// turns into a Planner Arena database): one experiment per object and map, one "planner"
 /// per variant, one run per trial.
 #[must_use]
@@ -494,7 +495,6 @@ pub fn ompl_logs(
             .map(|r| r.plan_times_ms.iter().sum::<f64>() / 1e3)
             .sum();
         let mut s = String::new();
-        let _ = writeln!(s, "exp-push version {}", env!("CARGO_PKG_VERSION"));
         let _ = writeln!(s, "Experiment exp-rrt_{object}_{map}");
         let _ = writeln!(s, "Running on {host}");
         let _ = writeln!(s, "Starting at {date}");
@@ -502,7 +502,6 @@ pub fn ompl_logs(
             s,
             "<<<|\nExp-RRT push planning of the {object} in the {map} map, executed in exp-sim with re-planning\n|>>>"
         );
-        let _ = writeln!(s, "<<<|\n2 cores\n|>>>");
         let _ = writeln!(s, "{seed} is the random seed");
         let _ = writeln!(s, "0 seconds per run");
         let _ = writeln!(s, "0 MB per run");

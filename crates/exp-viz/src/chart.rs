@@ -42,6 +42,9 @@ pub fn bar_chart(
         for (si, vals) in values.iter().enumerate() {
             let v = vals.get(ci).copied().unwrap_or(0.0);
             let bh = (v / vmax).clamp(0.0, 1.0) * plot_h;
+            if bh <= 0.0 {
+                continue;
+            }
             let x = gx + bw * si as f64;
             let _ = writeln!(
                 s,
@@ -109,6 +112,9 @@ pub fn histogram(
     let bw = plot_w / bins as f64;
     for (i, &c) in counts.iter().enumerate() {
         let bh = c as f64 / cmax * plot_h;
+        if c == 0 {
+            continue;
+        }
         let _ = writeln!(
             s,
             "<rect x=\"{:.1}\" y=\"{:.1}\" width=\"{:.1}\" height=\"{bh:.1}\" fill=\"{}\" stroke=\"white\"/>",
