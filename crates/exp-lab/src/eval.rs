@@ -3,7 +3,7 @@
 //! exp-sim, and summarise success, re-plans, pushes, planning time, nodes, collisions and
 //! final errors, with ablations of the method's parts.
 //!
-//! Problems are drawn by [`exp_rrt::draw_problems`]: start and goal poses where the object's
+//! Problems are drawn by [`exp_rrt::problems::draw_problems`]: start and goal poses where the object's
 //! bounding disc plus a margin is clear of obstacles, at least 8 m apart, in the same
 //! connected free region (so the goal is reachable in principle), deterministic in the
 //! seed. Every trial's world and planner seeds derive from `(seed, object, map, trial)` and
