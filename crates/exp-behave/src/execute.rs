@@ -490,7 +490,17 @@ fn timed_plan<'p>(
             .check_robot_pose(&obs.robot, &obs.object)
             .is_ok()
             .then_some(obs.robot);
-        match planner.plan(obs.object, robot, *goal, rng) {
+        let mut planned = planner.plan(obs.object, robot, *goal, rng);
+        if robot.is_some()
+            && planned
+                .as_ref()
+                .is_err_and(|e| e.search_failure().is_some())
+        {
+            // No first transit out of where the robot stands (a tight spot): plan the pushes
+            // alone; execution plans each transit when it gets there.
+            planned = planner.plan(obs.object, None, *goal, rng);
+        }
+        match planned {
             Ok(plan) => {
                 let ms = started.elapsed().as_secs_f64() * 1e3;
                 report.plan_time_ms_total += ms;

@@ -117,6 +117,7 @@ pub fn report_json(out: &RunOutcome, wall_secs: f64) -> serde_json::Value {
         "success": r.success, "replans": r.replans, "pushes": r.pushes, "collisions": out.collisions,
         "final_error": {"dist_m": r.final_dist_m, "yaw_rad": r.final_yaw_rad},
         "final_object": r.final_object,
+        "robot_start": out.robot_start.to_array(),
         "plan_time_ms_total": r.plan_time_ms_total,
         "failure": r.failure.as_ref().map(ToString::to_string),
         "sim_secs": out.sim_secs, "wall_secs": wall_secs,

@@ -173,6 +173,7 @@ pub fn check_pose(
 /// trying the side opposite the goal first.
 pub fn robot_start_near(
     planner: &ExpRrtPlanner,
+    map: &Map,
     library: &Library,
     object: &Se2<Global, Object>,
     goal: &Se2<Global, Object>,
@@ -181,6 +182,8 @@ pub fn robot_start_near(
         + library.robot_footprint.bounding_radius()
         + 0.15;
     let toward_goal = (goal.y() - object.y()).atan2(goal.x() - object.x());
+    let disc = exp_core::Footprint::circle(library.robot_footprint.bounding_radius())
+        .map_err(Error::Core)?;
     for k in 0..24 {
         // 0, +15, -15, +30, ... degrees away from "behind the object".
         let offset =
@@ -192,7 +195,9 @@ pub fn robot_start_near(
             object.y() + r * s,
             a + std::f64::consts::PI,
         );
-        if planner.check_robot_pose(&pose, object).is_ok() {
+        // The transit planner treats the robot as its bounding disc: the start must be clear
+        // for that disc too, or no transit can leave it.
+        if planner.check_robot_pose(&pose, object).is_ok() && !map.collides(&disc, &pose) {
             return Ok(pose);
         }
     }
@@ -232,7 +237,7 @@ pub fn run(
     let planners: Vec<&ExpRrtPlanner> = padded.iter().chain(std::iter::once(&planner)).collect();
     check_pose(&planner, "start", &start)?;
     check_pose(&planner, "goal", &goal)?;
-    let robot_start = robot_start_near(&planner, library, &start, &goal)?;
+    let robot_start = robot_start_near(&planner, map, library, &start, &goal)?;
 
     let mut world = SimWorld::new(spec, Some(map), opts.sim.clone(), opts.seed)?;
     world.set_object_pose(&start)?;
