@@ -529,10 +529,7 @@ pub fn decode_library_with(
             source: Box::new(source),
         }
     };
-    let header = match mcap::read::LinearReader::new(bytes)
-        .map_err(mcap_err("header"))?
-        .next()
-    {
+    let header = match mcapio::record_at(bytes, magic.len(), mcapio::op::HEADER) {
         Some(Ok(records::Record::Header(h))) => h,
         Some(Err(e)) => return Err(mcap_err("header")(e)),
         _ => {
@@ -542,6 +539,12 @@ pub fn decode_library_with(
             });
         }
     };
+    if !mcapio::summary_is_safe(bytes, summary_start, footer_at) {
+        return Err(Error::BadIndex {
+            path: p(),
+            index: "summary section".into(),
+        });
+    }
     let summary = mcap::Summary::read(bytes)
         .map_err(mcap_err("summary"))?
         .ok_or_else(|| Error::NoSummary { path: p() })?;
@@ -562,7 +565,12 @@ pub fn decode_library_with(
     };
     checked_range(meta_index.offset, meta_index.length, summary_start)
         .ok_or_else(bad_meta_index)?;
-    let meta = mcap::read::metadata(bytes, meta_index).map_err(mcap_err("metadata"))?;
+    let offset = usize::try_from(meta_index.offset).map_err(|_| bad_meta_index())?;
+    let meta = match mcapio::record_at(&bytes[..summary_start], offset, mcapio::op::METADATA) {
+        Some(Ok(records::Record::Metadata(m))) => m,
+        Some(Err(e)) => return Err(mcap_err("metadata")(e)),
+        _ => return Err(bad_meta_index()),
+    };
     if meta.name != METADATA_NAME {
         return Err(bad_meta_index());
     }

@@ -576,6 +576,25 @@ enum Decoder {
     Command(CommandType),
 }
 
+/// Whether the summary section the footer points at can be handed to the `mcap` summary
+/// reader (no attachment records in it; see `mcapio::RawRecords`). A log whose summary is
+/// damaged is read linearly instead.
+fn summary_section_is_safe(bytes: &[u8]) -> bool {
+    let magic = mcap::MAGIC.len();
+    let footer_len = 1 + 8 + 8 + 8 + 4;
+    if bytes.len() < 2 * magic + footer_len {
+        return false;
+    }
+    let footer_at = bytes.len() - magic - footer_len;
+    let mut start = [0u8; 8];
+    start.copy_from_slice(&bytes[footer_at + 9..footer_at + 17]);
+    match usize::try_from(u64::from_le_bytes(start)) {
+        Ok(0) => true,
+        Ok(s) if s <= footer_at => mcapio::summary_is_safe(bytes, s, footer_at),
+        _ => false,
+    }
+}
+
 fn open_mcap_error(path: &Path, bytes: &[u8]) -> Option<Error> {
     let size = bytes.len() as u64;
     if !bytes.starts_with(mcap::MAGIC) {
@@ -603,7 +622,7 @@ fn read_streams(path: &Path, bytes: &[u8], topics: &LogTopics) -> Result<Streams
     };
     // A complete file has a summary; a truncated recording (the robot lost power) is read
     // linearly up to the damage.
-    let summary = if bytes.ends_with(mcap::MAGIC) {
+    let summary = if bytes.ends_with(mcap::MAGIC) && summary_section_is_safe(bytes) {
         mcap::Summary::read(bytes).map_err(mcap_err("summary"))?
     } else {
         None
@@ -794,7 +813,9 @@ fn read_streams(path: &Path, bytes: &[u8], topics: &LogTopics) -> Result<Streams
                     .offset
                     .checked_add(idx.length)
                     .is_some_and(|e| e <= bytes.len() as u64)
-                && let Ok(m) = mcap::read::metadata(bytes, idx)
+                && let Ok(offset) = usize::try_from(idx.offset)
+                && let Some(Ok(mcap::records::Record::Metadata(m))) =
+                    mcapio::record_at(bytes, offset, mcapio::op::METADATA)
             {
                 log_meta = m.metadata;
             }
@@ -812,15 +833,19 @@ fn read_streams(path: &Path, bytes: &[u8], topics: &LogTopics) -> Result<Streams
                 ));
             }
         }
-        let opts = mcap::read::Options::IgnoreEndMagic;
-        if let Ok(reader) = mcap::read::LinearReader::new_with_options(bytes, opts.into()) {
-            for rec in reader {
+        if bytes.len() > mcap::MAGIC.len() {
+            for rec in mcapio::RawRecords::new(&bytes[mcap::MAGIC.len()..]) {
                 match rec {
-                    Ok(mcap::records::Record::Metadata(m)) if m.name == LOG_METADATA_NAME => {
-                        log_meta = m.metadata;
+                    Ok((mcapio::op::METADATA, body)) => {
+                        if let Ok(mcap::records::Record::Metadata(m)) =
+                            mcap::parse_record(mcapio::op::METADATA, body)
+                            && m.name == LOG_METADATA_NAME
+                        {
+                            log_meta = m.metadata;
+                        }
                     }
+                    Ok((mcapio::op::FOOTER, _)) | Err(_) => break,
                     Ok(_) => {}
-                    Err(_) => break,
                 }
             }
         }

@@ -9,7 +9,7 @@
 use std::borrow::Cow;
 use std::sync::Arc;
 
-use mcap::read::{ChannelAccumulator, LinearReader};
+use mcap::read::ChannelAccumulator;
 use mcap::records::{ChunkHeader, ChunkIndex, Record};
 use mcap::{McapError, Message};
 
@@ -148,10 +148,96 @@ impl ChunkDecoder {
     }
 }
 
-/// The records inside a decompressed chunk.
-pub(crate) fn chunk_records(buf: &[u8]) -> LinearReader<'_> {
-    // `sans_magic` bounds every record length by the buffer.
-    LinearReader::sans_magic(buf)
+/// Opcodes of the records exp-store parses.
+pub(crate) mod op {
+    pub(crate) const HEADER: u8 = 0x01;
+    pub(crate) const FOOTER: u8 = 0x02;
+    pub(crate) const SCHEMA: u8 = 0x03;
+    pub(crate) const CHANNEL: u8 = 0x04;
+    pub(crate) const MESSAGE: u8 = 0x05;
+    pub(crate) const CHUNK: u8 = 0x06;
+    pub(crate) const ATTACHMENT: u8 = 0x09;
+    pub(crate) const METADATA: u8 = 0x0C;
+    pub(crate) const DATA_END: u8 = 0x0F;
+}
+
+/// The raw records `(opcode, body)` of a buffer, every length checked against it.
+///
+/// `mcap::parse_record` panics on a malformed attachment record (it slices
+/// `body[..len - 4]` unchecked; found by cargo fuzz), so readers here walk records with
+/// this and hand `parse_record` only the opcodes they need, never an attachment.
+pub(crate) struct RawRecords<'a> {
+    buf: &'a [u8],
+    pos: usize,
+}
+
+impl<'a> RawRecords<'a> {
+    pub(crate) fn new(buf: &'a [u8]) -> Self {
+        Self { buf, pos: 0 }
+    }
+}
+
+impl<'a> Iterator for RawRecords<'a> {
+    type Item = Result<(u8, &'a [u8]), McapError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        let rest = &self.buf[self.pos..];
+        if rest.is_empty() {
+            return None;
+        }
+        if rest.len() < 9 {
+            self.pos = self.buf.len();
+            return Some(Err(McapError::UnexpectedEof));
+        }
+        let mut len = [0u8; 8];
+        len.copy_from_slice(&rest[1..9]);
+        let len = u64::from_le_bytes(len);
+        let Some(end) = usize::try_from(len).ok().and_then(|l| l.checked_add(9)) else {
+            self.pos = self.buf.len();
+            return Some(Err(McapError::UnexpectedEof));
+        };
+        if end > rest.len() {
+            self.pos = self.buf.len();
+            return Some(Err(McapError::UnexpectedEof));
+        }
+        self.pos += end;
+        Some(Ok((rest[0], &rest[9..end])))
+    }
+}
+
+/// The schema, channel and message records inside a decompressed chunk (others skipped).
+pub(crate) fn chunk_records(buf: &[u8]) -> impl Iterator<Item = Result<Record<'_>, McapError>> {
+    RawRecords::new(buf).filter_map(|r| match r {
+        Ok((opcode @ (op::SCHEMA | op::CHANNEL | op::MESSAGE), body)) => {
+            Some(mcap::parse_record(opcode, body))
+        }
+        Ok(_) => None,
+        Err(e) => Some(Err(e)),
+    })
+}
+
+/// Parses the record at `at` if it has opcode `opcode` (never an attachment).
+pub(crate) fn record_at(
+    bytes: &[u8],
+    at: usize,
+    opcode: u8,
+) -> Option<Result<Record<'_>, McapError>> {
+    debug_assert_ne!(opcode, op::ATTACHMENT);
+    let (found, body) = match RawRecords::new(bytes.get(at..)?).next()? {
+        Ok(r) => r,
+        Err(e) => return Some(Err(e)),
+    };
+    (found == opcode).then(|| mcap::parse_record(opcode, body))
+}
+
+/// Checks that the summary section `bytes[start..end]` holds no attachment record (which
+/// belongs in the data section, and which the `mcap` summary reader would parse unsafely)
+/// and that its records tile it exactly.
+pub(crate) fn summary_is_safe(bytes: &[u8], start: usize, end: usize) -> bool {
+    let Some(section) = bytes.get(start..end) else {
+        return false;
+    };
+    RawRecords::new(section).all(|r| matches!(r, Ok((o, _)) if o != op::ATTACHMENT))
 }
 
 /// Calls `f` for every message of a file read linearly (schemas and channels linked as
@@ -196,14 +282,21 @@ pub(crate) fn for_each_linear_message<E>(
         }
         Ok(None)
     };
-    let reader = if ignore_end_magic {
-        LinearReader::new_with_options(bytes, mcap::read::Options::IgnoreEndMagic.into())?
-    } else {
-        LinearReader::new(bytes)?
-    };
-    for rec in reader {
-        match rec? {
-            Record::Chunk { header, data } => {
+    let magic = mcap::MAGIC.len();
+    if !bytes.starts_with(mcap::MAGIC) {
+        return Err(McapError::BadMagic.into());
+    }
+    if !ignore_end_magic && !bytes.ends_with(mcap::MAGIC) {
+        return Err(McapError::BadMagic.into());
+    }
+    for rec in RawRecords::new(&bytes[magic..]) {
+        let (opcode, body) = rec?;
+        match opcode {
+            op::FOOTER | op::DATA_END => break,
+            op::CHUNK => {
+                let Record::Chunk { header, data } = mcap::parse_record(op::CHUNK, body)? else {
+                    continue;
+                };
                 let buf = decoder.decompress(&header, &data, max_uncompressed, true)?;
                 for inner in chunk_records(buf) {
                     if let Some(e) = handle(inner?, &mut channels)? {
@@ -211,11 +304,12 @@ pub(crate) fn for_each_linear_message<E>(
                     }
                 }
             }
-            other => {
-                if let Some(e) = handle(other, &mut channels)? {
+            op::SCHEMA | op::CHANNEL | op::MESSAGE => {
+                if let Some(e) = handle(mcap::parse_record(opcode, body)?, &mut channels)? {
                     return Ok(Err(e));
                 }
             }
+            _ => {}
         }
     }
     Ok(Ok(()))

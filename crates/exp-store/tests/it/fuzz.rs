@@ -138,3 +138,35 @@ fn mutations_reach_the_record_decoder() {
         "{decoded} {record_errors} {experience_errors}"
     );
 }
+
+/// Regression (found by `cargo fuzz run load_library`): a malformed attachment record made
+/// the `mcap` crate's record parser slice out of bounds and panic. The readers no longer
+/// hand attachments to it.
+#[test]
+fn a_malformed_attachment_record_is_an_error() {
+    let mut b = mcap::MAGIC.to_vec();
+    // Attachment: 34-byte body whose header says more than the body holds.
+    b.push(0x09);
+    b.extend_from_slice(&34u64.to_le_bytes());
+    b.extend_from_slice(&[0; 34]);
+    let footer_at = b.len() as u64;
+    // Footer: summary starts at the footer (empty summary), no CRC.
+    b.push(0x02);
+    b.extend_from_slice(&20u64.to_le_bytes());
+    b.extend_from_slice(&footer_at.to_le_bytes());
+    b.extend_from_slice(&0u64.to_le_bytes());
+    b.extend_from_slice(&0u32.to_le_bytes());
+    b.extend_from_slice(mcap::MAGIC);
+    for verify_crcs in [false, true] {
+        let err =
+            format::decode_library_with(Path::new("att.mcap"), &b, DecodeOptions { verify_crcs })
+                .unwrap_err();
+        assert!(err.to_string().starts_with("att.mcap: "), "{err}");
+    }
+    // The same record inside a log is skipped by the importer's linear reader.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("att.mcap");
+    std::fs::write(&path, &b).unwrap();
+    let err = exp_store::import_log(&path, &exp_store::ImportOptions::new()).unwrap_err();
+    assert!(err.to_string().contains("att.mcap"), "{err}");
+}
