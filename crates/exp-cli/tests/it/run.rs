@@ -82,6 +82,16 @@ fn import(log: &Path, out: &Path) -> Command {
     c
 }
 
+/// Asserts that a command succeeded (showing its stderr if not) and parses its JSON stdout.
+fn success_json(out: &std::process::Output) -> serde_json::Value {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("the command prints JSON")
+}
+
 fn run_args(library: &Path, map: &Path, start: &str, goal: &str) -> Vec<String> {
     ["run", "--object", "chair", "--library"]
         .iter()
@@ -267,12 +277,7 @@ fn bench_eval_smoke_has_the_report_shape_and_no_collisions() {
         .arg(&out_dir)
         .output()
         .expect("run exp bench eval");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let v = success_json(&out);
     for key in [
         "trials",
         "success_rate",
@@ -359,12 +364,7 @@ fn sim_push_and_bench_print_their_json() {
         .arg(&rec)
         .output()
         .expect("run exp sim push");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let v = success_json(&out);
     for key in [
         "object_start",
         "object_final",
@@ -401,8 +401,7 @@ fn sim_push_and_bench_print_their_json() {
         .args(["sim", "bench", "--object", "chair", "--secs", "1", "--json"])
         .output()
         .expect("run exp sim bench");
-    assert!(out.status.success());
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let v = success_json(&out);
     for key in [
         "dt_secs",
         "sim_secs",
