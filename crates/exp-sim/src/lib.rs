@@ -45,8 +45,9 @@
 //!
 //! # Measured figures
 //!
-//! On the project machine (2 cores shared with three other engineers' builds, load average
-//! 2-5 while measuring, so the figures are medians of 5 runs and noisy):
+//! On the project machine (2 cores; the first figures were taken while it was shared with
+//! other builds, load average 2-5, so they are medians of 5 runs and noisy; the 2026-12-14
+//! figures on a quiet machine, load average 1.0):
 //!
 //! - **Speed**, one world (chair + robot in contact 99.5 % of the time + 30 obstacles, 10 of
 //!   them on the broad-phase candidate list, 1 ms step), one thread:
@@ -54,7 +55,9 @@
 //!   ~1.45e6 steps/s, i.e. **~1450x real time** (runs ranged 0.9e6-1.47e6 on the loaded
 //!   machine; MuJoCo is quoted at ~70x for an equivalent model). The shopping cart (polygon
 //!   vs polygon contact at two wheel kinds) runs at ~4.6e5 steps/s (460x). The criterion
-//!   bench is `cargo bench -p exp-sim`. What makes it fast: parry's coherent manifold update
+//!   bench is `cargo bench -p exp-sim`; on the quiet machine it gives 564 us per 1000
+//!   steps for the chair (1.77e6 steps/s) and 521 us for the shopping cart, and `sim bench`
+//!   gives 2.0e6-2.1e6 steps/s. What makes it fast: parry's coherent manifold update
 //!   for the persistent robot-object contact, a cached obstacle candidate list, no allocation
 //!   per step in the solver, and Gauss-Seidel passes that stop once no impulse changes by
 //!   more than 1e-6 N s.
@@ -65,8 +68,9 @@
 //!   ~1.2 m, 2.5 cm, 2.7 deg). With a round bumper ([`RobotConfig::round`]) the spread is an
 //!   order of magnitude larger: the chair pivots about the single contact point.
 //! - **Parallel** replays: `cargo run --release -p exp-sim --example spread -- speedup 400`
-//!   measured 1.00x for 2 threads versus 1 while the other engineers' builds kept both cores
-//!   busy (load average 4.7): no spare core, so the speed-up could not be measured here.
+//!   on the quiet machine (load average 1.0, 2026-12-14): 400 pushes take 1.023 s on one
+//!   thread and 0.529 s on two (medians of 5, side by side in one run), a **1.93x** speed-up
+//!   on 2 cores. (A first attempt under load average 4.7 measured 1.00x: no spare core.)
 //!   Results are identical for any thread count (tested).
 //! - The picture `docs/sim-spread.svg` comes from
 //!   `cargo run --release -p exp-sim --example spread -- draw docs/sim-spread.svg 12`.
