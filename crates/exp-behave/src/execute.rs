@@ -57,6 +57,10 @@ pub struct ExecuteConfig {
     /// The robot's straight final approach to each push start, metres: its transit ends this
     /// far behind the start pose (when that spot is free). Default 0.25.
     pub approach_m: f64,
+    /// Speed limit of that straight final approach, m/s. Default 0.1: the pose controller
+    /// lags the robot's acceleration limit, and arriving at 0.5 m/s overshoots the 3 cm gap
+    /// to the object and sets a free-rolling cart moving before the push has begun.
+    pub approach_speed: f64,
     /// The object counts as disturbed by a transit when it moved more than this, metres.
     /// Default 0.03.
     pub disturbance_m: f64,
@@ -82,6 +86,7 @@ impl Default for ExecuteConfig {
             monitor: true,
             backoff_m: 0.15,
             approach_m: 0.25,
+            approach_speed: 0.1,
             disturbance_m: 0.03,
             disturbance_rad: 3f64.to_radians(),
         }
@@ -261,17 +266,23 @@ pub fn execute<W: World, O: Observer + ?Sized>(
         p.distance(&goal) <= cfg.goal_tolerance_m && p.angle_to(&goal) <= cfg.goal_tolerance_rad
     };
 
+    // Set when a plan made without the robot's first transit (the robot stood where no
+    // transit could be planned from) found that transit blocked: the next plan from the same
+    // spot must include it, or it would be the same plan again.
+    let mut transit_required = false;
     'replan: loop {
         let obs = world.observe();
         if at_goal(&obs.object) {
             report.success = true;
             break;
         }
-        let Some((plan, planner)) = timed_plan(planners, &obs, &goal, rng, &mut report) else {
+        let Some((plan, planner, with_transit)) =
+            timed_plan(planners, &obs, &goal, transit_required, rng, &mut report)
+        else {
             break;
         };
 
-        for planned_step in &plan.steps {
+        for (k, planned_step) in plan.steps.iter().enumerate() {
             if report.pushes >= cfg.max_pushes {
                 report.failure = Some(Failure::PushLimit {
                     limit: cfg.max_pushes,
@@ -303,6 +314,7 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                     let reason = if matches!(other, PushOutcome::Disturbed) {
                         ReplanReason::Disturbed
                     } else {
+                        transit_required = k == 0 && !with_transit;
                         ReplanReason::TransitBlocked
                     };
                     if !note_replan(&mut report, reason, &world.observe(), cfg) {
@@ -312,6 +324,7 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                 }
             };
             report.pushes += 1;
+            transit_required = false;
 
             if cfg.learn {
                 learn_outcome(library, planned_step.experience, &start, &after.object);
@@ -392,8 +405,26 @@ fn push_once<W: World, O: Observer + ?Sized>(
         };
         legs.push(p);
     }
-    for leg in &legs {
-        if !follow_path(world, leg, &cfg.drive, observer).map_err(Error::world)? {
+    let approach = DriveConfig {
+        max_speed: cfg.approach_speed.min(cfg.drive.max_speed),
+        ..cfg.drive
+    };
+    for (i, leg) in legs.iter().enumerate() {
+        // The straight drive-in after the staging pose goes slowly.
+        let drive = if via_staging && i == 1 {
+            &approach
+        } else {
+            &cfg.drive
+        };
+        let before_leg = world.observe().object;
+        let followed = follow_path(world, leg, drive, observer).map_err(Error::world)?;
+        tracing::debug!(
+            leg = i,
+            waypoints = leg.len(),
+            moved_m = world.observe().object.distance(&before_leg),
+            "transit leg done"
+        );
+        if !followed {
             tracing::info!(
                 waypoints = leg.len(),
                 "the robot could not follow its transit"
@@ -473,14 +504,17 @@ fn learn_outcome(
 }
 
 /// Plans from the current observation, logging the time and the event; on failure sets
-/// the report's failure and returns `None`.
+/// the report's failure and returns `None`. Returns the plan, the planner that made it and
+/// whether the plan includes the robot's first transit. With `transit_required` a plan
+/// without the first transit is not accepted.
 fn timed_plan<'p>(
     planners: &[&'p ExpRrtPlanner],
     obs: &exp_core::Observation,
     goal: &Se2<Global, Object>,
+    transit_required: bool,
     rng: &mut DetRng,
     report: &mut ExecutionReport,
-) -> Option<(Plan, &'p ExpRrtPlanner)> {
+) -> Option<(Plan, &'p ExpRrtPlanner, bool)> {
     let started = Instant::now();
     let mut last_error = None;
     for planner in planners {
@@ -490,8 +524,18 @@ fn timed_plan<'p>(
             .check_robot_pose(&obs.robot, &obs.object)
             .is_ok()
             .then_some(obs.robot);
+        if transit_required && robot.is_none() {
+            last_error = Some(
+                "the robot stands where no transit can start, and the push plans from there \
+                 need one"
+                    .to_owned(),
+            );
+            continue;
+        }
         let mut planned = planner.plan(obs.object, robot, *goal, rng);
-        if robot.is_some()
+        let mut with_transit = robot.is_some();
+        if !transit_required
+            && robot.is_some()
             && planned
                 .as_ref()
                 .is_err_and(|e| e.search_failure().is_some())
@@ -499,6 +543,7 @@ fn timed_plan<'p>(
             // No first transit out of where the robot stands (a tight spot): plan the pushes
             // alone; execution plans each transit when it gets there.
             planned = planner.plan(obs.object, None, *goal, rng);
+            with_transit = false;
         }
         match planned {
             Ok(plan) => {
@@ -511,14 +556,14 @@ fn timed_plan<'p>(
                     plan_time_ms: ms,
                 });
                 report.plans.push(plan.clone());
-                return Some((plan, planner));
+                return Some((plan, planner, with_transit));
             }
-            Err(e) => last_error = Some(e),
+            Err(e) => last_error = Some(plan_error_text(&e)),
         }
     }
     report.plan_time_ms_total += started.elapsed().as_secs_f64() * 1e3;
     report.failure = Some(Failure::NoPlan {
-        reason: last_error.map_or_else(|| "no planner given".to_owned(), |e| plan_error_text(&e)),
+        reason: last_error.unwrap_or_else(|| "no planner given".to_owned()),
     });
     None
 }

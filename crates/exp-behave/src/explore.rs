@@ -147,39 +147,54 @@ pub fn push_specs(cfg: &ExploreConfig) -> Vec<PushSpec> {
 }
 
 /// The robot's start pose in the object frame for a push: on the far side of the push
-/// direction, facing along it, its bumper (the footprint's reach along the robot's +x)
-/// `gap_m` short of touching the object's footprint.
+/// direction, facing along it, on the line `offset_m` beside the object's centre, and as
+/// close as `gap_m` short of touching the object's footprint anywhere: the robot's whole
+/// footprint is swept toward the object (a parry2d shape cast), so a wide bumper meeting a
+/// cart's corner first stops at the corner, not at the point its centre line hits. (Measured
+/// along the centre line alone, diagonal pushes of a rectangular cart started with the
+/// bumper already inside the cart's corner: each replay began with a jolt, and in
+/// execution the robot's drive-in to such a start moved the object before the push.)
 pub fn start_pose(
     spec: &PushSpec,
     object: &Footprint,
     robot: &Footprint,
     gap_m: f64,
 ) -> Result<Se2<Object, Robot>> {
+    use exp_core::na::Isometry2;
+    use exp_core::parry2d::query::{ShapeCastOptions, cast_shapes};
     let (s, c) = spec.direction_rad.sin_cos();
     let heading = Vector2::new(c, s);
     let lateral = Vector2::new(-s, c) * spec.offset_m;
-    let far = object.bounding_radius() + 1.0;
+    let far = object.bounding_radius() + robot.bounding_radius() + 1.0;
     let origin = Point2::from(lateral - heading * far);
+    let missed = || Error::PushMissesObject {
+        direction_rad: spec.direction_rad,
+        offset_m: spec.offset_m,
+    };
+    // The push must drive into the object: its centre line hits the footprint.
     let shape = object.shape();
-    let toi = shape
+    shape
         .cast_local_ray(&Ray::new(origin, heading), 2.0 * far, true)
-        .ok_or(Error::PushMissesObject {
-            direction_rad: spec.direction_rad,
-            offset_m: spec.offset_m,
-        })?;
-    let contact = origin + heading * toi;
-    // How far the robot's footprint reaches forward of its origin (its bumper).
-    let reach = robot.bounding_radius() + 1.0;
-    let front = robot
-        .shape()
-        .cast_local_ray(
-            &Ray::new(Point2::new(reach, 0.0), Vector2::new(-1.0, 0.0)),
-            2.0 * reach,
-            true,
-        )
-        .map_or(robot.bounding_radius(), |t| reach - t);
-    let back = front + gap_m;
-    let p = contact - heading * back;
+        .ok_or_else(missed)?;
+    let robot_shape = robot.shape();
+    let hit = cast_shapes(
+        &Isometry2::new(origin.coords, spec.direction_rad),
+        &heading,
+        robot_shape.as_ref(),
+        &Isometry2::identity(),
+        &Vector2::zeros(),
+        shape.as_ref(),
+        ShapeCastOptions {
+            max_time_of_impact: 2.0 * far,
+            target_distance: gap_m.max(0.0),
+            stop_at_penetration: true,
+            compute_impact_geometry_on_penetration: false,
+        },
+    )
+    .ok()
+    .flatten()
+    .ok_or_else(missed)?;
+    let p = origin + heading * hit.time_of_impact;
     Ok(Se2::new_unchecked(p.x, p.y, spec.direction_rad))
 }
 

@@ -145,6 +145,13 @@ pub struct TrialResult {
     pub failure: Option<String>,
     /// Simulated seconds.
     pub sim_secs: f64,
+    /// The object's pose at the end `[x, y, yaw]`.
+    pub final_object: [f64; 3],
+    /// Re-plans by reason (`strayed`, `transit_blocked`, ...).
+    pub replan_reasons: BTreeMap<String, usize>,
+    /// The seed of this trial's world and planner: `exp run --seed <world_seed>` with the
+    /// same object, library, map, start and goal reruns the trial (full method).
+    pub world_seed: u64,
 }
 
 impl TrialResult {
@@ -155,6 +162,7 @@ impl TrialResult {
         variant: Variant,
         p: &Problem,
         e: &crate::Error,
+        world_seed: u64,
     ) -> Self {
         Self {
             object: subject.spec.name.clone(),
@@ -175,6 +183,9 @@ impl TrialResult {
             final_yaw_rad: p.start.angle_to(&p.goal),
             failure: Some(format!("not started: {e}")),
             sim_secs: 0.0,
+            final_object: p.start.to_array(),
+            replan_reasons: BTreeMap::new(),
+            world_seed,
         }
     }
 }
@@ -227,7 +238,9 @@ pub fn evaluate(
                 // robot) is a failed trial, not the end of the benchmark.
                 Err(e) => {
                     progress();
-                    return Ok(TrialResult::not_started(subject, map, ti, variant, &p, &e));
+                    return Ok(TrialResult::not_started(
+                        subject, map, ti, variant, &p, &e, opts.seed,
+                    ));
                 }
             };
             progress();
@@ -241,6 +254,16 @@ pub fn evaluate(
                 })
                 .collect();
             let first = out.report.plans.first();
+            let mut replan_reasons = BTreeMap::new();
+            for e in &out.report.events {
+                if let Event::Replan { reason, .. } = e {
+                    let name = serde_json::to_value(reason)
+                        .ok()
+                        .and_then(|v| v.as_str().map(str::to_owned))
+                        .unwrap_or_else(|| format!("{reason:?}"));
+                    *replan_reasons.entry(name).or_insert(0) += 1;
+                }
+            }
             Ok(TrialResult {
                 object: subject.spec.name.clone(),
                 map: map.name.clone(),
@@ -260,6 +283,9 @@ pub fn evaluate(
                 final_yaw_rad: out.report.final_yaw_rad,
                 failure: out.report.failure.as_ref().map(ToString::to_string),
                 sim_secs: out.sim_secs,
+                final_object: out.report.final_object,
+                replan_reasons,
+                world_seed: opts.seed,
             })
         })
         .collect()

@@ -169,8 +169,16 @@ pub fn check_pose(
     })
 }
 
-/// A collision-free robot pose next to the object: around it at a clearance, facing it,
-/// trying the side opposite the goal first.
+/// A collision-free robot pose next to the object, facing it, on the side away from the
+/// goal along the way there.
+///
+/// Candidates stand around the object at a clearance, every 15 degrees; each must be clear
+/// for the robot's footprint and for its bounding disc (the transit planner's model of the
+/// robot, or no transit could leave it). Of those, the one farthest from the goal by the
+/// robot's shortest way round the object and the obstacles is chosen (a [`GeodesicField`]):
+/// behind the object as seen from the goal, which in a corridor is the only side from
+/// which the object can be pushed toward it. Ties go to the candidate opposite the goal's
+/// straight-line direction.
 pub fn robot_start_near(
     planner: &ExpRrtPlanner,
     map: &Map,
@@ -184,27 +192,175 @@ pub fn robot_start_near(
     let toward_goal = (goal.y() - object.y()).atan2(goal.x() - object.x());
     let disc = exp_core::Footprint::circle(library.robot_footprint.bounding_radius())
         .map_err(Error::Core)?;
-    for k in 0..24 {
-        // 0, +15, -15, +30, ... degrees away from "behind the object".
-        let offset =
-            f64::from((k + 1) / 2) * 15f64.to_radians() * if k % 2 == 0 { 1.0 } else { -1.0 };
-        let a = toward_goal + std::f64::consts::PI + offset;
-        let (s, c) = a.sin_cos();
-        let pose = Se2::<Global, Robot>::new_unchecked(
-            object.x() + r * c,
-            object.y() + r * s,
-            a + std::f64::consts::PI,
+    let candidates: Vec<Se2<Global, Robot>> = (0..24)
+        .map(|k| {
+            // 0, +15, -15, +30, ... degrees away from "behind the object".
+            let offset = f64::from((k + 1) / 2)
+                * 15f64.to_radians()
+                * if k % 2 == 0 { 1.0 } else { -1.0 };
+            let a = toward_goal + std::f64::consts::PI + offset;
+            let (s, c) = a.sin_cos();
+            Se2::<Global, Robot>::new_unchecked(
+                object.x() + r * c,
+                object.y() + r * s,
+                a + std::f64::consts::PI,
+            )
+        })
+        .filter(|pose| planner.check_robot_pose(pose, object).is_ok() && !map.collides(&disc, pose))
+        .collect();
+    if candidates.len() > 1 {
+        let field = GeodesicField::new(
+            map,
+            &disc,
+            Some((&library.object_footprint, object)),
+            [goal.x(), goal.y()],
+            0.1,
         );
-        // The transit planner treats the robot as its bounding disc: the start must be clear
-        // for that disc too, or no transit can leave it.
-        if planner.check_robot_pose(&pose, object).is_ok() && !map.collides(&disc, &pose) {
-            return Ok(pose);
+        let mut best = candidates[0];
+        let mut best_d = field.distance(best.x(), best.y());
+        for c in &candidates[1..] {
+            let d = field.distance(c.x(), c.y());
+            if d > best_d + 0.25 {
+                best = *c;
+                best_d = d;
+            }
         }
+        return Ok(best);
     }
-    Err(Error::NoRobotStart {
+    candidates.first().copied().ok_or(Error::NoRobotStart {
         x: object.x(),
         y: object.y(),
     })
+}
+
+/// Shortest-path distances over a grid, from one point, for a disc moving among a map's
+/// obstacles (and optionally one more footprint, the object): 8-connected Dijkstra over the
+/// cells where the disc fits. Cells the disc cannot reach from the source are infinitely far.
+#[derive(Debug, Clone)]
+pub struct GeodesicField {
+    origin: [f64; 2],
+    cell: f64,
+    nx: usize,
+    ny: usize,
+    dist: Vec<f64>,
+}
+
+impl GeodesicField {
+    /// Distances from `source` for a disc of `disc`'s footprint, on a grid of `cell`
+    /// metres, with `blocker` as an extra obstacle.
+    #[must_use]
+    pub fn new(
+        map: &Map,
+        disc: &exp_core::Footprint,
+        blocker: Option<(&exp_core::Footprint, &Se2<Global, Object>)>,
+        source: [f64; 2],
+        cell: f64,
+    ) -> Self {
+        use std::cmp::Reverse;
+        use std::collections::BinaryHeap;
+        let origin = map.bounds.min;
+        let nx = ((map.bounds.max[0] - origin[0]) / cell).ceil().max(1.0) as usize;
+        let ny = ((map.bounds.max[1] - origin[1]) / cell).ceil().max(1.0) as usize;
+        let shape = disc.shape();
+        let blocker = blocker.map(|(f, p)| (f.shape(), *p.isometry()));
+        let centre = |i: usize, j: usize| {
+            [
+                origin[0] + (i as f64 + 0.5) * cell,
+                origin[1] + (j as f64 + 0.5) * cell,
+            ]
+        };
+        let free: Vec<bool> = (0..nx * ny)
+            .map(|k| {
+                let c = centre(k % nx, k / nx);
+                let iso = exp_core::na::Isometry2::translation(c[0], c[1]);
+                !map.collides_shape(&shape, &iso)
+                    && blocker.as_ref().is_none_or(|(s, b)| {
+                        exp_core::parry2d::query::distance(&iso, shape.as_ref(), b, s.as_ref())
+                            .map_or(false, |d| d > 0.0)
+                    })
+            })
+            .collect();
+        let mut dist = vec![f64::INFINITY; nx * ny];
+        let to_cell = |x: f64, y: f64| -> Option<usize> {
+            let i = ((x - origin[0]) / cell).floor();
+            let j = ((y - origin[1]) / cell).floor();
+            (i >= 0.0 && j >= 0.0 && (i as usize) < nx && (j as usize) < ny)
+                .then(|| j as usize * nx + i as usize)
+        };
+        let mut heap = BinaryHeap::new();
+        if let Some(k) = to_cell(source[0], source[1]) {
+            dist[k] = 0.0;
+            heap.push((Reverse(OrdF64(0.0)), k));
+        }
+        let diag = cell * std::f64::consts::SQRT_2;
+        while let Some((Reverse(OrdF64(d)), k)) = heap.pop() {
+            if d > dist[k] {
+                continue;
+            }
+            let (i, j) = ((k % nx) as isize, (k / nx) as isize);
+            for (di, dj, w) in [
+                (1, 0, cell),
+                (-1, 0, cell),
+                (0, 1, cell),
+                (0, -1, cell),
+                (1, 1, diag),
+                (1, -1, diag),
+                (-1, 1, diag),
+                (-1, -1, diag),
+            ] {
+                let (a, b) = (i + di, j + dj);
+                if a < 0 || b < 0 || a as usize >= nx || b as usize >= ny {
+                    continue;
+                }
+                let n = b as usize * nx + a as usize;
+                if !free[n] {
+                    continue;
+                }
+                let nd = d + w;
+                if nd < dist[n] {
+                    dist[n] = nd;
+                    heap.push((Reverse(OrdF64(nd)), n));
+                }
+            }
+        }
+        Self {
+            origin,
+            cell,
+            nx,
+            ny,
+            dist,
+        }
+    }
+
+    /// The distance at `(x, y)`: the least over the cell holding it and its eight
+    /// neighbours (a point next to an obstacle may lie in a cell whose centre the disc does
+    /// not fit), infinite outside the grid or where none of them is reachable.
+    #[must_use]
+    pub fn distance(&self, x: f64, y: f64) -> f64 {
+        let i = ((x - self.origin[0]) / self.cell).floor();
+        let j = ((y - self.origin[1]) / self.cell).floor();
+        if i < 0.0 || j < 0.0 || i as usize >= self.nx || j as usize >= self.ny {
+            return f64::INFINITY;
+        }
+        let (i, j) = (i as usize, j as usize);
+        let mut best = f64::INFINITY;
+        for b in j.saturating_sub(1)..=(j + 1).min(self.ny - 1) {
+            for a in i.saturating_sub(1)..=(i + 1).min(self.nx - 1) {
+                best = best.min(self.dist[b * self.nx + a]);
+            }
+        }
+        best
+    }
+}
+
+/// A total order on finite distances for the heap.
+#[derive(Debug, Clone, Copy, PartialEq, PartialOrd)]
+struct OrdF64(f64);
+impl Eq for OrdF64 {}
+impl Ord for OrdF64 {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&other.0)
+    }
 }
 
 /// Plans and executes moving the object from `start` to `goal` in a simulated world with

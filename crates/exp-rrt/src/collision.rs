@@ -194,6 +194,41 @@ impl MapChecker {
         })
     }
 
+    /// How deep `placed` at `iso` cuts into the obstacles or out of the bounds, metres: 0
+    /// when it is clear ([`MapChecker::collides`] is false), otherwise the largest
+    /// penetration depth over the obstacles it overlaps and its box's overhang beyond the
+    /// bounds.
+    #[must_use]
+    pub fn penetration(&self, placed: &PlacedShape, iso: &Isometry2<f64>) -> f64 {
+        let exact = placed.shape.compute_aabb(iso);
+        let mut depth = [
+            self.outer.mins.x - exact.mins.x,
+            self.outer.mins.y - exact.mins.y,
+            exact.maxs.x - self.outer.maxs.x,
+            exact.maxs.y - self.outer.maxs.y,
+        ]
+        .into_iter()
+        .fold(0.0_f64, f64::max);
+        let t = iso.translation.vector;
+        let r = placed.radius;
+        let disc = Aabb::new(Point2::new(t.x - r, t.y - r), Point2::new(t.x + r, t.y + r));
+        self.any_overlapping(&disc, |o| {
+            match exp_core::parry2d::query::contact(
+                iso,
+                placed.shape.as_ref(),
+                &o.iso,
+                o.shape.as_ref(),
+                0.0,
+            ) {
+                Ok(Some(c)) => depth = depth.max(-c.dist),
+                Ok(None) => {}
+                Err(_) => depth = f64::INFINITY,
+            }
+            false
+        });
+        depth
+    }
+
     /// Whether a disc of `radius` swept along the segment `a`-`b` leaves the bounds or
     /// touches an obstacle (one exact capsule test per nearby obstacle).
     #[must_use]
@@ -222,20 +257,30 @@ fn cell_index(v: f64, origin: f64, n: usize) -> usize {
     }
 }
 
-/// How deep a disc swept along `a`-`b` penetrates a placed shape: 0 when they do not
-/// overlap, otherwise the penetration depth in metres.
+/// The signed depth of a disc swept along `a`-`b` into a placed shape, metres: the
+/// penetration depth when they overlap, minus the distance between them when they do not,
+/// and `-prediction_m` when they are at least `prediction_m` apart (the query looks no
+/// farther).
 #[must_use]
-pub fn segment_penetration(
+pub fn segment_signed_depth(
     a: &Point2<f64>,
     b: &Point2<f64>,
     radius: f64,
     shape: &dyn Shape,
     iso: &Isometry2<f64>,
+    prediction_m: f64,
 ) -> f64 {
     let capsule = Capsule::new(*a, *b, radius);
-    match exp_core::parry2d::query::contact(&Isometry2::identity(), &capsule, iso, shape, 0.0) {
-        Ok(Some(c)) => (-c.dist).max(0.0),
-        Ok(None) => 0.0,
+    let prediction_m = prediction_m.max(0.0);
+    match exp_core::parry2d::query::contact(
+        &Isometry2::identity(),
+        &capsule,
+        iso,
+        shape,
+        prediction_m,
+    ) {
+        Ok(Some(c)) => (-c.dist).max(-prediction_m),
+        Ok(None) => -prediction_m,
         Err(_) => f64::INFINITY,
     }
 }

@@ -32,7 +32,7 @@
 use std::f64::consts::PI;
 use std::time::{Duration, Instant};
 
-use exp_core::na::{Isometry2, Point2, SymmetricEigen};
+use exp_core::na::{Isometry2, Point2, SymmetricEigen, Vector2};
 use exp_core::parry2d::bounding_volume::Aabb;
 use exp_core::rng::DetRng;
 use exp_core::{
@@ -123,6 +123,12 @@ pub struct ExpRrtConfig {
     /// reaching the goal position at the wrong heading; with it, the goal is reached as soon
     /// as one learned push leads into the region. `false` is the paper's plain loop.
     pub goal_connect: bool,
+    /// A start pose whose object footprint touches an obstacle, no deeper than this, metres,
+    /// is accepted (default 0.03): an object that strayed against a wall or a table must
+    /// still be pushed away from it. The pushes from such a start may not cut deeper into
+    /// anything than the start does anywhere along the way, and must end clear (sigma
+    /// points included), like every other push. 0 rejects every start in contact.
+    pub start_contact_tolerance_m: f64,
 }
 
 impl Default for ExpRrtConfig {
@@ -142,6 +148,7 @@ impl Default for ExpRrtConfig {
             transits: true,
             transit: TransitConfig::default(),
             goal_connect: true,
+            start_contact_tolerance_m: 0.03,
         }
     }
 }
@@ -173,6 +180,25 @@ impl ExpRrtConfig {
                 reason: format!(
                     "must be a non-negative finite number, got {}",
                     self.transit.contact_tolerance_m
+                ),
+            });
+        }
+        if !(self.start_contact_tolerance_m.is_finite() && self.start_contact_tolerance_m >= 0.0) {
+            return Err(Error::InvalidConfig {
+                field: "start_contact_tolerance_m",
+                reason: format!(
+                    "must be a non-negative finite number, got {}",
+                    self.start_contact_tolerance_m
+                ),
+            });
+        }
+        if !(self.transit.object_clearance_m.is_finite() && self.transit.object_clearance_m >= 0.0)
+        {
+            return Err(Error::InvalidConfig {
+                field: "transit.object_clearance_m",
+                reason: format!(
+                    "must be a non-negative finite number, got {}",
+                    self.transit.object_clearance_m
                 ),
             });
         }
@@ -484,7 +510,10 @@ impl ExpRrtPlanner {
     pub fn check_push(&self, experience: u32, object_start: &Se2<Global, Object>) -> Option<bool> {
         let i = self.primitives.iter().position(|p| p.id == experience)?;
         let mut counters = Counters::default();
-        Some(self.push_free(i, &object_start.retag(), &mut counters))
+        Some(match self.start_contact(object_start) {
+            Some(d0) => self.push_free_from_contact(i, &object_start.retag(), d0, &mut counters),
+            None => self.push_free(i, &object_start.retag(), &mut counters),
+        })
     }
 
     /// A collision-free robot transit from `from` to `to` with the object resting at
@@ -508,9 +537,72 @@ impl ExpRrtPlanner {
             rng,
             &mut counters,
         )
-        .map(|pts| polyline_poses(&pts, from, to))
+        .map(|pts| self.transit_poses(&pts, from, to))
     }
 
+    /// The poses of a transit's points: the headings of `from` and `to` held along an
+    /// escape or approach segment (see [`ExpRrtPlanner::transit_points`]), turned gradually
+    /// in between.
+    fn transit_poses(
+        &self,
+        points: &[Point2<f64>],
+        from: &Se2<Global, Robot>,
+        to: &Se2<Global, Robot>,
+    ) -> Vec<Se2<Global, Robot>> {
+        let mut poses = polyline_poses(points, from, to);
+        let n = poses.len();
+        if n >= 3 && self.disc_hits_map(&from.position()) {
+            poses[1] = Se2::new_unchecked(poses[1].x(), poses[1].y(), from.theta());
+        }
+        if n >= 3 && self.disc_hits_map(&to.position()) {
+            poses[n - 2] = Se2::new_unchecked(poses[n - 2].x(), poses[n - 2].y(), to.theta());
+        }
+        poses
+    }
+
+    /// Whether the robot's bounding disc at `p` touches an obstacle or leaves the bounds.
+    fn disc_hits_map(&self, p: &Point2<f64>) -> bool {
+        self.checker.segment_collides(p, p, self.robot.radius)
+    }
+
+    /// Where the robot standing at `pose` (its footprint clear, its bounding disc not) can
+    /// move straight, without turning, to a spot where the disc is clear: the nearest of 16
+    /// directions at 5-40 cm, checked with the robot's own footprint every 2 cm.
+    fn disc_escape(
+        &self,
+        pose: &Se2<Global, Robot>,
+        object: &Se2<Global, Object>,
+        space: &DiscSpace<'_>,
+    ) -> Option<Point2<f64>> {
+        if self.check_robot_pose(pose, object).is_err() {
+            return None;
+        }
+        for d in [0.05, 0.1, 0.15, 0.2, 0.3, 0.4] {
+            for k in 0..16 {
+                let a = f64::from(k) * std::f64::consts::TAU / 16.0;
+                let p = pose.position() + Vector2::new(a.cos(), a.sin()) * d;
+                if !space.point_free(&p) || !space.object_segment_free(&pose.position(), &p) {
+                    continue;
+                }
+                let n = (d / 0.02).ceil() as usize;
+                let clear = (1..=n).all(|j| {
+                    let q = pose.position() + (p - pose.position()) * (j as f64 / n as f64);
+                    self.check_robot_pose(&Se2::new_unchecked(q.x, q.y, pose.theta()), object)
+                        .is_ok()
+                });
+                if clear {
+                    return Some(p);
+                }
+            }
+        }
+        None
+    }
+
+    /// The transit's points. The transit planner models the robot by its bounding disc; a
+    /// robot whose own footprint stands clear but whose disc overlaps an obstacle (a square
+    /// robot backed into a corner) first escapes straight, without turning, to where the
+    /// disc is clear ([`ExpRrtPlanner::disc_escape`]); a push start like that is approached
+    /// the same way, in reverse.
     fn transit_points(
         &self,
         from: &Se2<Global, Robot>,
@@ -527,16 +619,35 @@ impl ExpRrtPlanner {
             self.robot.radius,
             &self.object.shape,
             *object.isometry(),
-            self.config.transit.contact_tolerance_m,
+            self.config.transit.object_clearance_m,
             &a,
             &b,
         );
-        let result = if space.segment_free(&a, &b) {
-            Some(vec![a, b])
-        } else {
-            counters.transit_searches += 1;
-            plan_disc_path_within(&space, a, b, &self.config.transit, max_nodes, rng)
+        let escape = |pose: &Se2<Global, Robot>| {
+            let p = pose.position();
+            if self.disc_hits_map(&p) {
+                self.disc_escape(pose, object, &space)
+            } else {
+                Some(p)
+            }
         };
+        let result = escape(from).zip(escape(to)).and_then(|(a2, b2)| {
+            let core = if space.segment_free(&a2, &b2) {
+                Some(vec![a2, b2])
+            } else {
+                counters.transit_searches += 1;
+                plan_disc_path_within(&space, a2, b2, &self.config.transit, max_nodes, rng)
+            }?;
+            let mut pts = Vec::with_capacity(core.len() + 2);
+            if a2 != a {
+                pts.push(a);
+            }
+            pts.extend(core);
+            if b2 != b {
+                pts.push(b);
+            }
+            Some(pts)
+        });
         counters.transit_time += started.elapsed();
         result
     }
@@ -581,7 +692,11 @@ impl ExpRrtPlanner {
             tree: empty_tree(),
             stats: PlanStats::default(),
         };
-        if let Err(p) = self.check_object_pose(&object_start) {
+        // A start touching an obstacle within the tolerance is planned from in contact mode.
+        let start_depth = self.start_contact(&object_start);
+        if start_depth.is_none()
+            && let Err(p) = self.check_object_pose(&object_start)
+        {
             return invalid(PoseRole::ObjectStart, object_start.to_array(), p);
         }
         if let Err(p) = self.check_object_pose(&goal) {
@@ -616,6 +731,7 @@ impl ExpRrtPlanner {
             goal: goal_region,
             transit_cache: Vec::new(),
             counters: Counters::default(),
+            start_depth,
         };
         let max_iterations = self
             .config
@@ -623,7 +739,10 @@ impl ExpRrtPlanner {
             .unwrap_or(self.config.max_nodes as u64 * 20);
         let object = &self.object;
         let checker = &self.checker;
-        let validity = move |p: &Se2<Global, Object>| !checker.collides(object, p.isometry());
+        let validity = move |p: &Se2<Global, Object>| {
+            !checker.collides(object, p.isometry())
+                || (start_depth.is_some() && p.to_array() == object_start.to_array())
+        };
         let mut rrt = Rrt::new(
             sampler,
             SimilarityIndex::<Global, Object>::new(&self.bounds, self.d_max),
@@ -665,7 +784,7 @@ impl ExpRrtPlanner {
                         prim.robot_path.iter().map(|p| g_s * *p).collect();
                     let transit = match robot_before {
                         Some(from) if !edge.transit.is_empty() => {
-                            polyline_poses(&edge.transit, &from, &robot_path[0])
+                            self.transit_poses(&edge.transit, &from, &robot_path[0])
                         }
                         _ => Vec::new(),
                     };
@@ -751,6 +870,69 @@ impl ExpRrtPlanner {
         }
         for local in &prim.robot_sweep {
             if collides(&self.robot, &(iso * local)) {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// The penetration depth of the object at `pose` when it is inside the bounds and
+    /// touches obstacles no deeper than [`ExpRrtConfig::start_contact_tolerance_m`]: a start
+    /// to plan from in contact. `None` when the pose is clear, or too deep, or outside.
+    fn start_contact(&self, pose: &Se2<Global, Object>) -> Option<f64> {
+        let tol = self.config.start_contact_tolerance_m;
+        if tol <= 0.0 || !self.checker.collides(&self.object, pose.isometry()) {
+            return None;
+        }
+        let b = &self.bounds;
+        if !(pose.x() >= b.min[0]
+            && pose.x() <= b.max[0]
+            && pose.y() >= b.min[1]
+            && pose.y() <= b.max[1])
+        {
+            return None;
+        }
+        let d = self.checker.penetration(&self.object, pose.isometry());
+        (d <= tol).then_some(d)
+    }
+
+    /// [`ExpRrtPlanner::push_free`] for a start in contact `start_depth` deep: the object's
+    /// swept footprint may touch what the start touches but never cut deeper; the outcome
+    /// (mean and sigma points) and the robot's sweep must be clear as always.
+    fn push_free_from_contact(
+        &self,
+        i: usize,
+        g_s: &Se2<Global, Stationary>,
+        start_depth: f64,
+        c: &mut Counters,
+    ) -> bool {
+        c.full_checks += 1;
+        let prim = &self.primitives[i];
+        let iso = g_s.isometry();
+        let mean = *g_s * prim.mean;
+        c.shape_checks += 1;
+        if self.checker.collides(&self.object, mean.isometry()) {
+            return false;
+        }
+        if self.config.check_sigma_points {
+            let expected = prim.outcome.transformed(g_s);
+            for sp in &expected.sigma_points(self.config.sigma)[1..] {
+                c.shape_checks += 1;
+                if self.checker.collides(&self.object, sp.pose.isometry()) {
+                    return false;
+                }
+            }
+        }
+        let allowed = start_depth + 1e-4;
+        for local in &prim.object_sweep {
+            c.shape_checks += 1;
+            if self.checker.penetration(&self.object, &(iso * local)) > allowed {
+                return false;
+            }
+        }
+        for local in &prim.robot_sweep {
+            c.shape_checks += 1;
+            if self.checker.collides(&self.robot, &(iso * local)) {
                 return false;
             }
         }
@@ -903,6 +1085,8 @@ struct PushExtender<'p> {
     /// Recent transits: (node index, push start position) and what was found.
     transit_cache: Vec<TransitKey>,
     counters: Counters,
+    /// The start's penetration depth when it is planned from in contact.
+    start_depth: Option<f64>,
 }
 
 /// A cached transit: (node index, push start position) and the waypoints found, if any.
@@ -932,7 +1116,13 @@ impl PushExtender<'_> {
         self.tried[base + i / 64] |= 1 << (i % 64);
         self.untried -= 1;
         let g_s: Se2<Global, Stationary> = from.state.retag();
-        if !planner.push_free(i, &g_s, &mut self.counters) {
+        let free = match self.start_depth {
+            Some(d0) if from.incoming.is_none() => {
+                planner.push_free_from_contact(i, &g_s, d0, &mut self.counters)
+            }
+            _ => planner.push_free(i, &g_s, &mut self.counters),
+        };
+        if !free {
             return None;
         }
         let prim = &planner.primitives[i];

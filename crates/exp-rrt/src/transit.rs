@@ -4,11 +4,11 @@
 //!
 //! The robot is modelled by the disc of its footprint's bounding radius (exact for a round
 //! robot, conservative otherwise), so a straight segment is a capsule and is checked exactly,
-//! in one parry2d test per nearby obstacle: no spacing to choose. Between two pushes the robot
-//! starts and ends in contact with the object (it has just pushed it, and it will push it
-//! next), so the object is checked with an allowed penetration: the larger of
-//! [`TransitConfig::contact_tolerance_m`] and the penetration at either end (see
-//! [`DiscSpace::for_transit`]).
+//! in one parry2d test per nearby obstacle: no spacing to choose. Along a transit the disc
+//! keeps [`TransitConfig::object_clearance_m`] from the object (the robot's tracking error
+//! must not bump it), except that a transit may start and end closer, in contact even (the
+//! robot has just pushed the object and will push it next): it never comes closer to the
+//! object than its nearer end does (see [`DiscSpace::for_transit`]).
 //!
 //! ```
 //! use exp_core::na::Point2;
@@ -39,12 +39,12 @@
 //! ```
 
 use exp_core::na::{Isometry2, Point2};
-use exp_core::parry2d::shape::{Ball, Shape, SharedShape};
+use exp_core::parry2d::shape::{Shape, SharedShape};
 use exp_core::rng::DetRng;
 use exp_core::{Global, Robot, Se2, wrap_angle};
 use rand::RngExt as _;
 
-use crate::collision::{MapChecker, segment_penetration};
+use crate::collision::{MapChecker, segment_signed_depth};
 use crate::rrt::{
     Extender, IterationLimit, LinearScan, NodeLimit, NodeRef, Rrt, StateValidity, ToleranceGoal,
     shortcut,
@@ -72,9 +72,16 @@ pub struct TransitConfig {
     pub goal_bias: f64,
     /// Longest straight edge the extender adds, metres (default 3.0).
     pub range_m: f64,
-    /// How far the robot's disc may overlap the object anywhere along a transit, metres
-    /// (default 0.02): pushing is contact, and footprints are approximations.
+    /// How far the robot's footprint may overlap the object at a pose it stands at (the
+    /// start or end of a push), metres (default 0.02): pushing is contact, and footprints
+    /// are approximations.
     pub contact_tolerance_m: f64,
+    /// The distance the robot's disc keeps from the object along a transit, metres
+    /// (default 0.05): the robot follows its path with a tracking error of a few
+    /// centimetres, and a transit that grazes the object moves it (which execution then
+    /// has to re-plan for). Where a transit starts or ends closer, it may come as close as
+    /// its nearer end along the way, no closer.
+    pub object_clearance_m: f64,
 }
 
 impl Default for TransitConfig {
@@ -86,6 +93,7 @@ impl Default for TransitConfig {
             goal_bias: 0.2,
             range_m: 3.0,
             contact_tolerance_m: 0.02,
+            object_clearance_m: 0.05,
         }
     }
 }
@@ -97,8 +105,11 @@ pub struct ObjectObstacle<'a> {
     pub shape: &'a SharedShape,
     /// Where it stands.
     pub iso: Isometry2<f64>,
-    /// The deepest overlap accepted, metres.
+    /// The deepest signed depth accepted, metres: positive is an overlap, negative a
+    /// clearance that must be kept (see [`segment_signed_depth`]).
     pub allowed_penetration_m: f64,
+    /// How far beyond contact the depth query looks, metres (at least the clearance).
+    pub prediction_m: f64,
     /// A radius around the object's origin that holds the whole shape.
     pub reach: f64,
 }
@@ -132,16 +143,16 @@ impl<'a> DiscSpace<'a> {
     }
 
     /// The space for a transit from `from` to `to` around the object at `object_iso`: the
-    /// allowed penetration into the object is the largest of `tolerance_m` and the
-    /// penetration of the disc at either end, so a transit may start and end touching the
-    /// object but never cut deeper into it than its ends do.
+    /// disc keeps `clearance_m` from the object, or, where either end is closer (touching
+    /// or overlapping it even), the distance of the nearer end: a transit may start and end
+    /// at the object but never cuts deeper into it, or comes closer to it, than its ends do.
     #[must_use]
     pub fn for_transit(
         checker: &'a MapChecker,
         radius: f64,
         object_shape: &'a SharedShape,
         object_iso: Isometry2<f64>,
-        tolerance_m: f64,
+        clearance_m: f64,
         from: &Point2<f64>,
         to: &Point2<f64>,
     ) -> Self {
@@ -149,7 +160,7 @@ impl<'a> DiscSpace<'a> {
             radius,
             object_shape.as_ref(),
             &object_iso,
-            tolerance_m,
+            clearance_m,
             from,
             to,
         );
@@ -160,6 +171,7 @@ impl<'a> DiscSpace<'a> {
                 shape: object_shape,
                 iso: object_iso,
                 allowed_penetration_m: allowed,
+                prediction_m: clearance_m.max(0.0),
                 reach: object_shape
                     .compute_local_aabb()
                     .mins
@@ -180,9 +192,13 @@ impl<'a> DiscSpace<'a> {
     /// Whether the disc can move straight from `a` to `b`.
     #[must_use]
     pub fn segment_free(&self, a: &Point2<f64>, b: &Point2<f64>) -> bool {
-        if self.checker.segment_collides(a, b, self.radius) {
-            return false;
-        }
+        !self.checker.segment_collides(a, b, self.radius) && self.object_segment_free(a, b)
+    }
+
+    /// Whether the disc can move straight from `a` to `b` as far as the object is
+    /// concerned (the map's obstacles aside).
+    #[must_use]
+    pub fn object_segment_free(&self, a: &Point2<f64>, b: &Point2<f64>) -> bool {
         self.object.as_ref().is_none_or(|o| {
             // Cheap pre-test: a segment farther from the object's centre than the sum of
             // the radii cannot touch it.
@@ -193,10 +209,10 @@ impl<'a> DiscSpace<'a> {
             } else {
                 0.0
             };
-            if (a + ab * t - c).norm() > o.reach + self.radius {
+            if (a + ab * t - c).norm() > o.reach + self.radius + o.prediction_m {
                 return true;
             }
-            segment_penetration(a, b, self.radius, o.shape.as_ref(), &o.iso)
+            segment_signed_depth(a, b, self.radius, o.shape.as_ref(), &o.iso, o.prediction_m)
                 <= o.allowed_penetration_m
         })
     }
@@ -208,26 +224,21 @@ impl<'a> DiscSpace<'a> {
     }
 }
 
-/// The allowed penetration rule of [`DiscSpace::for_transit`] (also used by
-/// [`crate::verify`]): `max(tolerance, depth at from, depth at to) + 1e-9`.
+/// The allowed signed depth rule of [`DiscSpace::for_transit`] (also used by
+/// [`crate::verify`]): `max(-clearance, depth at from, depth at to) + 1e-9`, with depths
+/// signed as in [`segment_signed_depth`] (negative: the distance between disc and object).
 #[must_use]
 pub fn transit_allowed_penetration(
     radius: f64,
     object_shape: &dyn Shape,
     object_iso: &Isometry2<f64>,
-    tolerance_m: f64,
+    clearance_m: f64,
     from: &Point2<f64>,
     to: &Point2<f64>,
 ) -> f64 {
-    let depth = |p: &Point2<f64>| {
-        let ball = Ball::new(radius);
-        let iso = Isometry2::translation(p.x, p.y);
-        match exp_core::parry2d::query::contact(&iso, &ball, object_iso, object_shape, 0.0) {
-            Ok(Some(c)) => (-c.dist).max(0.0),
-            _ => 0.0,
-        }
-    };
-    tolerance_m.max(depth(from)).max(depth(to)) + 1e-9
+    let depth =
+        |p: &Point2<f64>| segment_signed_depth(p, p, radius, object_shape, object_iso, clearance_m);
+    (-clearance_m.max(0.0)).max(depth(from)).max(depth(to)) + 1e-9
 }
 
 impl StateValidity<Point2<f64>> for DiscSpace<'_> {

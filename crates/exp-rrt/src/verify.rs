@@ -7,7 +7,7 @@
 use std::f64::consts::FRAC_PI_2;
 
 use exp_core::na::{Isometry2, Point2};
-use exp_core::parry2d::shape::{Ball, SharedShape};
+use exp_core::parry2d::shape::SharedShape;
 use exp_core::{Global, Library, Map, Object, Robot, Se2, SigmaParams};
 
 use crate::planner::{ExpRrtConfig, Plan, PlanStep};
@@ -22,8 +22,9 @@ pub struct VerifyConfig {
     pub sigma: SigmaParams,
     /// Check the sigma points (else the mean only).
     pub check_sigma_points: bool,
-    /// Transit contact tolerance, metres.
-    pub contact_tolerance_m: f64,
+    /// The clearance transits keep from the object, metres (see
+    /// [`crate::transit::TransitConfig::object_clearance_m`]).
+    pub object_clearance_m: f64,
     /// Goal tolerances: metres and radians.
     pub goal_tolerance: (f64, f64),
 }
@@ -34,7 +35,7 @@ impl From<&ExpRrtConfig> for VerifyConfig {
             step_m: c.collision_step_m,
             sigma: c.sigma,
             check_sigma_points: c.check_sigma_points,
-            contact_tolerance_m: c.transit.contact_tolerance_m,
+            object_clearance_m: c.transit.object_clearance_m,
             goal_tolerance: (c.goal_tolerance_m, c.goal_tolerance_rad),
         }
     }
@@ -253,17 +254,36 @@ pub fn check_step(
             r_robot,
             object.as_ref(),
             step.object_start.isometry(),
-            config.contact_tolerance_m,
+            config.object_clearance_m,
             &pts[0],
             &pts[pts.len() - 1],
         );
         let disc = SharedShape::ball(r_robot);
+        // A robot whose disc overlaps an obstacle at an end escapes (or approaches) along
+        // the first (last) segment without turning: that segment is checked with its own
+        // footprint at the end's heading.
+        let last_segment = pts.len().saturating_sub(2);
+        let hold = |s: usize| -> Option<f64> {
+            let hits = |p: &Point2<f64>| map.collides_shape(&disc, &Isometry2::translation(p.x, p.y));
+            if s == 0 && pts.len() >= 3 && hits(&pts[0]) {
+                Some(step.transit[0].theta())
+            } else if s == last_segment && pts.len() >= 3 && hits(&pts[pts.len() - 1]) {
+                Some(step.transit[pts.len() - 1].theta())
+            } else {
+                None
+            }
+        };
         for (s, w) in pts.windows(2).enumerate() {
             let n = (((w[1] - w[0]).norm() / config.step_m).ceil() as usize).max(1);
+            let held = hold(s);
             for j in 0..=n {
                 let p = w[0] + (w[1] - w[0]) * (j as f64 / n as f64);
                 let iso = Isometry2::translation(p.x, p.y);
-                if map.collides_shape(&disc, &iso) {
+                let hits_map = match held {
+                    Some(theta) => map.collides_shape(&robot, &Isometry2::new(p.coords, theta)),
+                    None => map.collides_shape(&disc, &iso),
+                };
+                if hits_map {
                     out.push(Violation::Transit {
                         step: k,
                         segment: s,
@@ -271,17 +291,14 @@ pub fn check_step(
                     });
                     break;
                 }
-                let depth = match exp_core::parry2d::query::contact(
-                    &iso,
-                    &Ball::new(r_robot),
-                    step.object_start.isometry(),
+                let depth = crate::collision::segment_signed_depth(
+                    &p,
+                    &p,
+                    r_robot,
                     object.as_ref(),
-                    0.0,
-                ) {
-                    Ok(Some(c)) => (-c.dist).max(0.0),
-                    Ok(None) => 0.0,
-                    Err(_) => f64::INFINITY,
-                };
+                    step.object_start.isometry(),
+                    config.object_clearance_m,
+                );
                 if depth > allowed {
                     out.push(Violation::Transit {
                         step: k,
