@@ -210,10 +210,10 @@ fn eval(a: &EvalArgs) -> anyhow::Result<()> {
         write_outputs(out, &top, &report, &results, &subjects, &maps, a.seed)?;
     }
     if a.json {
-        println!("{top}");
+        outln!("{top}");
     } else {
-        println!("{}", exp_lab::eval::markdown(&report));
-        println!(
+        outln!("{}", exp_lab::eval::markdown(&report));
+        outln!(
             "{} trials on {jobs} threads: learning {learn_secs:.1} s, evaluation {eval_secs:.1} s",
             results.len()
         );

@@ -104,10 +104,10 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
         v["learn_secs"] = learn_secs.into();
         v["svg"] = svg.display().to_string().into();
         v["mcap"] = mcap.display().to_string().into();
-        println!("{v}");
+        outln!("{v}");
     } else {
         if let Some(ex) = learned {
-            println!(
+            outln!(
                 "learned {} experiences for the {} from {} pushes ({:.0} s simulated) in {:.1} s",
                 library.experiences.len(),
                 spec.name,
@@ -116,7 +116,7 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
                 learn_secs
             );
         }
-        println!(
+        outln!(
             "task: [{:.1}, {:.1}] -> [{:.1}, {:.1}] in the {} map ({:.1} m)",
             start.x(),
             start.y(),
@@ -126,9 +126,9 @@ pub fn run(a: &DemoArgs) -> anyhow::Result<()> {
             start.distance(&goal)
         );
         for line in cmd_run::summary_lines(&out) {
-            println!("{line}");
+            outln!("{line}");
         }
-        println!(
+        outln!(
             "executed in {run_secs:.1} s; wrote {}, {} and {}",
             svg.display(),
             svg.with_extension("png").display(),

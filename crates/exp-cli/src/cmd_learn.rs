@@ -65,9 +65,9 @@ pub fn run(a: &LearnArgs) -> anyhow::Result<()> {
             "unsettled_runs": ex.unsettled_runs, "replays": a.replays,
             "sim_secs": ex.world_secs, "wall_secs": wall,
         });
-        println!("{v}");
+        outln!("{v}");
     } else {
-        println!(
+        outln!(
             "learned {} experiences for {} from {} pushes x {} replays ({:.0} s simulated in {:.1} s) -> {}",
             library.experiences.len(),
             spec.name,
@@ -78,7 +78,7 @@ pub fn run(a: &LearnArgs) -> anyhow::Result<()> {
             a.out.display()
         );
         if ex.discarded_no_motion > 0 {
-            println!(
+            outln!(
                 "  {} pushes left out: the object barely moved",
                 ex.discarded_no_motion
             );

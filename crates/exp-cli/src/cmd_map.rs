@@ -44,9 +44,9 @@ pub fn run(args: MapArgs) -> anyhow::Result<()> {
                     "name": m.name, "size_m": size, "obstacles": m.obstacles.len(),
                     "boxes": boxes, "circles": circles, "polygons": polygons,
                 });
-                println!("{v}");
+                outln!("{v}");
             } else {
-                println!(
+                outln!(
                     "{}: {:.1} m x {:.1} m, {} obstacles ({boxes} boxes, {circles} circles, {polygons} polygons)",
                     m.name,
                     size[0],

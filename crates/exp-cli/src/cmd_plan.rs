@@ -77,7 +77,7 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<()> {
         bail!("{e} (map {})", args.map.display());
     }
     if args.json {
-        println!("{}", to_json(&report, &map, &library.object, args.seed));
+        outln!("{}", to_json(&report, &map, &library.object, args.seed));
     } else {
         print_text(&report);
     }
@@ -145,7 +145,7 @@ fn print_text(report: &PlanReport) {
     let s = &report.stats;
     match &report.result {
         Ok(plan) => {
-            println!(
+            outln!(
                 "plan: {} pushes, {} nodes, {} collision checks, {:.2} ms ({:.2} ms search)",
                 plan.steps.len(),
                 s.nodes,
@@ -156,7 +156,7 @@ fn print_text(report: &PlanReport) {
             for (k, st) in plan.steps.iter().enumerate() {
                 let [x0, y0, t0] = st.object_start.to_array();
                 let [x1, y1, t1] = st.expected.mean().to_array();
-                println!(
+                outln!(
                     "  {k:>3}: experience {:>4}  ({x0:.2}, {y0:.2}, {t0:.2}) -> ({x1:.2}, {y1:.2}, {t1:.2}), transit {} waypoints",
                     st.experience,
                     st.transit.len()
@@ -164,12 +164,13 @@ fn print_text(report: &PlanReport) {
             }
         }
         Err(e) => {
-            println!("{e}; {} nodes, {:.2} ms", s.nodes, ms(s.total_time));
+            outln!("{e}; {} nodes, {:.2} ms", s.nodes, ms(s.total_time));
             if let PlanError::NotFound { best: Some(b), .. } = e {
                 let [x, y, t] = b.pose.to_array();
-                println!(
+                outln!(
                     "  nearest node ({x:.2}, {y:.2}, {t:.2}): {:.2} m and {:.2} rad from the goal",
-                    b.distance_m, b.angle_rad
+                    b.distance_m,
+                    b.angle_rad
                 );
             }
         }

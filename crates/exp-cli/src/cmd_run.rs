@@ -93,10 +93,10 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
             .with_context(|| format!("cannot save {}", a.library.display()))?;
     }
     if a.json {
-        println!("{}", report_json(&out, wall));
+        outln!("{}", report_json(&out, wall));
     } else {
         for line in summary_lines(&out) {
-            println!("{line}");
+            outln!("{line}");
         }
     }
     anyhow::ensure!(

@@ -192,11 +192,11 @@ fn push(a: &PushArgs) -> anyhow::Result<()> {
             "wall_secs": out.wall_secs,
             "record": a.record.as_ref().map(|p| p.display().to_string()),
         });
-        println!("{v}");
+        outln!("{v}");
     } else {
         let [x0, y0, t0] = out.object_start.to_array();
         let [x1, y1, t1] = out.object_final.to_array();
-        println!(
+        outln!(
             "{}: ({x0:.3}, {y0:.3}, {:.1} deg) -> ({x1:.3}, {y1:.3}, {:.1} deg), {} collisions, {:.2} s simulated{} in {:.3} s",
             spec.name,
             t0.to_degrees(),
@@ -237,9 +237,9 @@ fn bench(a: &BenchArgs) -> anyhow::Result<()> {
     );
     let r = run_bench(&spec, SimConfig::default(), a.secs, a.seed)?;
     if a.json {
-        println!("{}", serde_json::to_string(&r)?);
+        outln!("{}", serde_json::to_string(&r)?);
     } else {
-        println!(
+        outln!(
             "{}: {:.0} steps/s at dt {} s = {:.0}x real time ({:.1} s simulated in {:.3} s, contact {:.0} % of the time, {} obstacles)",
             spec.name,
             r.steps_per_sec,

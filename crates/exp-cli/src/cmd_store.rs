@@ -175,9 +175,9 @@ pub fn run_import(a: ImportArgs) -> anyhow::Result<()> {
         v["library"] = json!(a.out.display().to_string());
         v["library_extended"] = json!(extended);
         v["library_experiences"] = json!(imported.library.experiences.len());
-        println!("{v}");
+        outln!("{v}");
     } else {
-        println!(
+        outln!(
             "{}: {} pushes found, {} imported into {} experiences ({} new), {} skipped",
             a.log.display(),
             r.pushes_found,
@@ -187,15 +187,17 @@ pub fn run_import(a: ImportArgs) -> anyhow::Result<()> {
             r.skipped.len()
         );
         for s in &r.skipped {
-            println!(
+            outln!(
                 "  skipped {:.2}-{:.2} s: {}",
-                s.start_secs, s.end_secs, s.reason
+                s.start_secs,
+                s.end_secs,
+                s.reason
             );
         }
         for w in &r.warnings {
-            println!("  warning: {w}");
+            outln!("  warning: {w}");
         }
-        println!(
+        outln!(
             "wrote {} ({} experiences for {})",
             a.out.display(),
             imported.library.experiences.len(),
@@ -291,10 +293,10 @@ pub fn run_inspect(a: InspectArgs) -> anyhow::Result<()> {
             "position_std_max_m": max_pos_std, "theta_std_max_rad": max_theta_std,
             "experiences": experiences,
         });
-        println!("{v}");
+        outln!("{v}");
         return Ok(());
     }
-    println!(
+    outln!(
         "{}: {} library {} ({} bytes, {} chunks, {}; written by {})",
         a.library.display(),
         info.format,
@@ -304,13 +306,13 @@ pub fn run_inspect(a: InspectArgs) -> anyhow::Result<()> {
         info.compressions.join(", "),
         info.writer
     );
-    println!(
+    outln!(
         "object {:?}: footprint radius {:.3} m; robot footprint radius {:.3} m",
         lib.object,
         lib.object_footprint.bounding_radius(),
         lib.robot_footprint.bounding_radius()
     );
-    println!(
+    outln!(
         "{} experiences, {} observations, {} with a covariance; largest spread {:.3} m, {:.3} rad",
         lib.experiences.len(),
         total,
@@ -321,15 +323,20 @@ pub fn run_inspect(a: InspectArgs) -> anyhow::Result<()> {
         max_pos_std,
         max_theta_std
     );
-    println!(
+    outln!(
         "{:>6} {:>7} {:>7} {:>6}  {:>24}  {:>17}  provenance",
-        "id", "samples", "secs", "count", "final mean x,y,yaw", "std m / rad"
+        "id",
+        "samples",
+        "secs",
+        "count",
+        "final mean x,y,yaw",
+        "std m / rad"
     );
     for e in &lib.experiences {
         let g = e.outcome_gaussian();
         let m = g.mean();
         let (sp, st) = stds(e);
-        println!(
+        outln!(
             "{:>6} {:>7} {:>7.2} {:>6}  {:>7.3},{:>7.3},{:>7.3}  {:>8.4} / {:>6.4}  {}",
             e.id,
             e.sequence.len(),

@@ -19,6 +19,14 @@ pub struct RunOptions {
     /// Clearance the planner keeps around the object, metres: it plans with the object's
     /// footprint inflated by this much (0 plans with the bare footprint). Default 0.03.
     pub clearance_m: f64,
+    /// A wider clearance tried before `clearance_m`, metres (default 0.15; 0 skips it):
+    /// plans that keep well away from walls and furniture leave room for the outcomes'
+    /// spread and for the robot to get behind the object for the next push, where a plan
+    /// hugging the furniture strands the object in spots no learned push leaves safely.
+    pub wide_clearance_m: f64,
+    /// Largest Exp-RRT tree with the wide clearance (default 5000): where it finds nothing
+    /// quickly, the narrower clearance takes over.
+    pub wide_max_nodes: usize,
     /// The simulator.
     pub sim: SimConfig,
     /// The planner.
@@ -33,6 +41,8 @@ impl Default for RunOptions {
     fn default() -> Self {
         Self {
             clearance_m: 0.03,
+            wide_clearance_m: 0.15,
+            wide_max_nodes: 5000,
             min_keep_fraction: Some(0.5),
             sim: SimConfig::default(),
             planner: ExpRrtConfig::default(),
@@ -195,9 +205,8 @@ pub fn robot_start_near(
     let candidates: Vec<Se2<Global, Robot>> = (0..24)
         .map(|k| {
             // 0, +15, -15, +30, ... degrees away from "behind the object".
-            let offset = f64::from((k + 1) / 2)
-                * 15f64.to_radians()
-                * if k % 2 == 0 { 1.0 } else { -1.0 };
+            let offset =
+                f64::from((k + 1) / 2) * 15f64.to_radians() * if k % 2 == 0 { 1.0 } else { -1.0 };
             let a = toward_goal + std::f64::consts::PI + offset;
             let (s, c) = a.sin_cos();
             Se2::<Global, Robot>::new_unchecked(
@@ -380,8 +389,8 @@ pub fn run(
     }
     planner_cfg.goal_tolerance_m = opts.execute.goal_tolerance_m;
     planner_cfg.goal_tolerance_rad = opts.execute.goal_tolerance_rad;
-    // The bare footprint checks start and goal and is the fallback planner; the padded one
-    // (clearance) is tried first.
+    // The bare footprint checks start and goal and is the last fallback; the padded ones
+    // (wide clearance, then the narrow one) are tried first.
     let planner = ExpRrtPlanner::new(library, map, planner_cfg)?;
     let padded = if opts.clearance_m > 0.0 {
         let mut lib = library.clone();
@@ -390,7 +399,22 @@ pub fn run(
     } else {
         None
     };
-    let planners: Vec<&ExpRrtPlanner> = padded.iter().chain(std::iter::once(&planner)).collect();
+    let wide = if opts.wide_clearance_m > opts.clearance_m {
+        let mut lib = library.clone();
+        lib.object_footprint = library.object_footprint.inflated(opts.wide_clearance_m);
+        let cfg = ExpRrtConfig {
+            max_nodes: opts.wide_max_nodes.min(planner_cfg.max_nodes),
+            ..planner_cfg
+        };
+        Some(ExpRrtPlanner::new(&lib, map, cfg)?)
+    } else {
+        None
+    };
+    let planners: Vec<&ExpRrtPlanner> = wide
+        .iter()
+        .chain(padded.iter())
+        .chain(std::iter::once(&planner))
+        .collect();
     check_pose(&planner, "start", &start)?;
     check_pose(&planner, "goal", &goal)?;
     let robot_start = robot_start_near(&planner, map, library, &start, &goal)?;

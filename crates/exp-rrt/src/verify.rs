@@ -264,7 +264,8 @@ pub fn check_step(
         // footprint at the end's heading.
         let last_segment = pts.len().saturating_sub(2);
         let hold = |s: usize| -> Option<f64> {
-            let hits = |p: &Point2<f64>| map.collides_shape(&disc, &Isometry2::translation(p.x, p.y));
+            let hits =
+                |p: &Point2<f64>| map.collides_shape(&disc, &Isometry2::translation(p.x, p.y));
             if s == 0 && pts.len() >= 3 && hits(&pts[0]) {
                 Some(step.transit[0].theta())
             } else if s == last_segment && pts.len() >= 3 && hits(&pts[pts.len() - 1]) {

@@ -144,3 +144,41 @@ fn replays_capture_spread_and_are_deterministic_across_thread_counts() {
     assert_ne!(one.experiences[0].outcome, other.experiences[0].outcome);
     let _ = Se2::<exp_core::Global, exp_core::Object>::identity();
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(200))]
+
+    /// A square bumper before a rectangular cart, from any direction and offset that hits
+    /// it: the whole robot footprint stands exactly the gap away from the cart (the nearest
+    /// points, not the centre line), facing along the push.
+    #[test]
+    fn a_wide_bumper_starts_a_gap_from_the_nearest_point(
+        dir in -std::f64::consts::PI..std::f64::consts::PI,
+        offset in -0.2f64..0.2,
+        gap in 0.0f64..0.06,
+    ) {
+        use exp_core::parry2d::query::distance;
+        let cart = Footprint::rectangle(0.9, 0.55).unwrap();
+        let bumper = Footprint::rectangle(0.5, 0.5).unwrap();
+        let spec = PushSpec {
+            direction_rad: dir,
+            offset_m: offset,
+            duration_secs: 1.0,
+            profile: CommandProfile::Straight,
+        };
+        let p = start_pose(&spec, &cart, &bumper, gap).unwrap();
+        let d = distance(
+            p.isometry(),
+            bumper.shape().as_ref(),
+            &exp_core::na::Isometry2::identity(),
+            cart.shape().as_ref(),
+        )
+        .unwrap();
+        proptest::prop_assert!((d - gap).abs() < 1e-6, "distance {d}, gap {gap}");
+        proptest::prop_assert!((exp_core::wrap_angle(p.theta() - dir)).abs() < 1e-12);
+        // On the line `offset` beside the centre, behind the object.
+        let (s, c) = dir.sin_cos();
+        proptest::prop_assert!((-s * p.x() + c * p.y() - offset).abs() < 1e-9);
+        proptest::prop_assert!(c * p.x() + s * p.y() < 0.0);
+    }
+}

@@ -391,3 +391,154 @@ fn the_plain_loop_without_goal_connection_still_plans() {
     let end = plan.final_pose().unwrap();
     assert!(end.distance(&goal) <= 0.2 && end.angle_to(&goal) <= PI / 9.0);
 }
+
+/// How deep the object's footprint at `pose` cuts into the map: the largest contact depth
+/// over the obstacles and the box's overhang beyond the bounds (0 when clear). An
+/// independent check of a start in contact, straight from parry2d.
+fn depth_in_map(map: &Map, lib: &exp_core::Library, pose: &Se2<Global, Object>) -> f64 {
+    use exp_core::parry2d::query::contact;
+    let shape = lib.object_footprint.shape();
+    let aabb = shape.compute_aabb(pose.isometry());
+    let b = &map.bounds;
+    let overhang = [
+        b.min[0] - aabb.mins.x,
+        b.min[1] - aabb.mins.y,
+        aabb.maxs.x - b.max[0],
+        aabb.maxs.y - b.max[1],
+    ]
+    .into_iter()
+    .fold(0.0_f64, f64::max);
+    map.shapes().iter().fold(overhang, |d, (iso, s)| {
+        match contact(pose.isometry(), shape.as_ref(), iso, s.as_ref(), 0.0).unwrap() {
+            Some(c) => d.max(-c.dist),
+            None => d,
+        }
+    })
+}
+
+#[test]
+fn a_start_touching_an_obstacle_is_pushed_away_never_deeper() {
+    let map = small_map();
+    let lib = library();
+    let config = ExpRrtConfig::default();
+    let planner = ExpRrtPlanner::new(&lib, &map, config).unwrap();
+    let goal = pose(3.0, 5.0, 0.0);
+    // The 0.66 m square object left of the pillar (radius 0.3 at (6, 4.5)), 35 cm higher,
+    // its lower right corner `depth` into the pillar: it can be pushed up and away.
+    for depth in [0.01_f64, 0.025] {
+        let dx = ((0.3 - depth) * (0.3 - depth) - 0.02 * 0.02).sqrt();
+        let start: Se2<Global, Object> = pose(6.0 - 0.33 - dx, 4.85, 0.0);
+        assert!(
+            planner.check_object_pose(&start).is_err(),
+            "the start is in contact"
+        );
+        let d0 = depth_in_map(&map, &lib, &start);
+        assert!((d0 - depth).abs() < 1e-6, "{d0}");
+        let plan = planner
+            .plan(start, None, goal, &mut rng_from_seed(3))
+            .unwrap_or_else(|e| panic!("depth {depth}: {e}"));
+        let first = &plan.steps[0];
+        for p in &first.object_path {
+            let d = depth_in_map(&map, &lib, p);
+            assert!(d <= d0 + 1e-4, "the first push cuts deeper: {d} > {d0}");
+        }
+        // It ends clear, sigma points included, and the later steps are ordinary.
+        for sp in first.expected.sigma_points(config.sigma) {
+            assert_eq!(depth_in_map(&map, &lib, &sp.pose), 0.0);
+        }
+        assert_eq!(planner.check_push(first.experience, &start), Some(true));
+        let v = check_plan(
+            &map,
+            &lib,
+            &plan,
+            &start,
+            None,
+            &goal,
+            false,
+            &VerifyConfig::from(&config),
+        );
+        // The re-check, which knows nothing of contact, flags the first push's sweep only.
+        assert!(
+            v.iter().all(|v| matches!(
+                v,
+                Violation::Sweep {
+                    step: 0,
+                    who: "object",
+                    ..
+                }
+            )),
+            "{v:?}"
+        );
+    }
+    // Deeper than the tolerance, or with the tolerance off: a named error as before.
+    let deep: Se2<Global, Object> = pose(6.0 - 0.33 - 0.2, 4.85, 0.0);
+    assert!(depth_in_map(&map, &lib, &deep) > 0.03);
+    let err = planner
+        .plan(deep, None, goal, &mut rng_from_seed(3))
+        .unwrap_err();
+    assert!(
+        matches!(
+            err,
+            PlanError::InvalidPose {
+                role: PoseRole::ObjectStart,
+                ..
+            }
+        ),
+        "{err}"
+    );
+    let strict = ExpRrtPlanner::new(
+        &lib,
+        &map,
+        ExpRrtConfig {
+            start_contact_tolerance_m: 0.0,
+            ..config
+        },
+    )
+    .unwrap();
+    let dx = (0.29f64 * 0.29 - 0.02 * 0.02).sqrt();
+    let touching: Se2<Global, Object> = pose(6.0 - 0.33 - dx, 4.85, 0.0);
+    assert!(matches!(
+        strict.plan(touching, None, goal, &mut rng_from_seed(3)),
+        Err(PlanError::InvalidPose { .. })
+    ));
+}
+
+#[test]
+fn a_square_robot_whose_disc_overlaps_a_corner_escapes_straight() {
+    let map = small_map();
+    let mut lib = library();
+    lib.robot_footprint = exp_core::Footprint::rectangle(0.5, 0.5).unwrap();
+    let planner = ExpRrtPlanner::new(&lib, &map, ExpRrtConfig::default()).unwrap();
+    let object: Se2<Global, Object> = pose(6.5, 1.5, 0.0);
+    // The square stands 2 cm from both walls of the corner; its 0.354 m disc does not fit.
+    let from: Se2<Global, Robot> = pose(0.27, 0.27, 0.0);
+    let disc = exp_core::Footprint::circle(lib.robot_footprint.bounding_radius()).unwrap();
+    assert!(map.collides(&disc, &from) && !map.collides(&lib.robot_footprint, &from));
+    let to: Se2<Global, Robot> = pose(2.5, 1.5, PI / 2.0);
+    let path = planner
+        .plan_transit(&from, &to, &object, &mut rng_from_seed(1))
+        .expect("escapes the corner");
+    assert!(path.len() >= 3);
+    assert_eq!(path[0], from);
+    assert_eq!(*path.last().unwrap(), to);
+    // The escape keeps the heading, and the square stays clear along it.
+    assert_eq!(path[1].theta(), from.theta());
+    for j in 0..=50 {
+        let f = f64::from(j) / 50.0;
+        let p: Se2<Global, Robot> = pose(
+            from.x() + (path[1].x() - from.x()) * f,
+            from.y() + (path[1].y() - from.y()) * f,
+            from.theta(),
+        );
+        assert!(!map.collides(&lib.robot_footprint, &p), "{p:?}");
+    }
+    // From there on the disc is clear.
+    assert!(path[1..].iter().all(|p| !map.collides(&disc, p)));
+    // A robot whose own footprint is in collision does not escape.
+    let stuck: Se2<Global, Robot> = pose(0.2, 0.27, 0.0);
+    assert!(
+        planner
+            .plan_transit(&stuck, &to, &object, &mut rng_from_seed(1))
+            .is_none()
+    );
+}

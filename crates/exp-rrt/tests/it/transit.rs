@@ -75,3 +75,83 @@ fn polyline_poses_turn_smoothly_and_keep_the_ends() {
     // Halfway round the short way, through pi.
     assert!((poses[1].theta().abs() - std::f64::consts::PI).abs() < 1e-9);
 }
+
+#[test]
+fn transits_keep_their_clearance_from_the_object_except_near_their_ends() {
+    use exp_core::parry2d::query::distance;
+    use exp_core::parry2d::shape::Ball;
+    use rand::RngExt as _;
+    let map = small_map();
+    let checker = MapChecker::new(&map);
+    let object = SharedShape::cuboid(0.33, 0.25);
+    let mut rng = rng_from_seed(12);
+    let clearance = 0.05;
+    let mut planned = 0;
+    for _ in 0..40 {
+        let iso = Isometry2::new(
+            exp_core::na::Vector2::new(rng.random_range(1.0..3.0), rng.random_range(1.0..3.5)),
+            rng.random_range(-3.0..3.0),
+        );
+        let ball = Ball::new(0.25);
+        let gap = |p: &Point2<f64>| {
+            distance(
+                &Isometry2::translation(p.x, p.y),
+                &ball,
+                &iso,
+                object.as_ref(),
+            )
+            .unwrap()
+        };
+        // Ends all around the object, some touching it (gap 0), some farther than the
+        // clearance.
+        let end = |rng: &mut exp_core::rng::DetRng| {
+            let a: f64 = rng.random_range(-3.2..3.2);
+            let r = 0.45 + rng.random_range(0.0..0.4);
+            let c = iso.translation.vector;
+            Point2::new(c.x + r * a.cos(), c.y + r * a.sin())
+        };
+        let (a, b) = (end(&mut rng), end(&mut rng));
+        let space = DiscSpace::for_transit(&checker, 0.25, &object, iso, clearance, &a, &b);
+        if !space.point_free(&a) || !space.point_free(&b) {
+            continue;
+        }
+        let Some(path) = plan_disc_path(&space, a, b, &TransitConfig::default(), &mut rng) else {
+            continue;
+        };
+        planned += 1;
+        // Sampled every 5 mm, independently of the capsule query the planner uses: never
+        // closer to the object than the clearance, or than the nearer end where that is closer.
+        let least = gap(&a).min(gap(&b)).min(clearance);
+        for w in path.windows(2) {
+            let n = ((w[1] - w[0]).norm() / 0.005).ceil() as usize;
+            for j in 0..=n {
+                let p = w[0] + (w[1] - w[0]) * (j as f64 / n.max(1) as f64);
+                assert!(gap(&p) >= least - 1e-6, "{} < {least}", gap(&p));
+            }
+        }
+    }
+    assert!(planned >= 20, "{planned}");
+}
+
+#[test]
+fn a_segment_grazing_the_object_is_refused_with_a_clearance() {
+    let map = small_map();
+    let checker = MapChecker::new(&map);
+    let object = SharedShape::cuboid(0.3, 0.3);
+    let iso = Isometry2::translation(2.0, 3.0);
+    // A disc of 0.25 passing 3 cm above the object's top face (y = 3.3).
+    let (a, b) = (Point2::new(1.0, 3.58), Point2::new(3.0, 3.58));
+    let tight = DiscSpace::for_transit(&checker, 0.25, &object, iso, 0.0, &a, &b);
+    let clear = DiscSpace::for_transit(&checker, 0.25, &object, iso, 0.05, &a, &b);
+    assert!(tight.segment_free(&a, &b));
+    assert!(!clear.segment_free(&a, &b));
+    // Its ends are farther than 5 cm from the object; a path around exists.
+    let path = plan_disc_path(
+        &clear,
+        a,
+        b,
+        &TransitConfig::default(),
+        &mut rng_from_seed(2),
+    );
+    assert!(path.is_some_and(|p| p.len() >= 3));
+}
