@@ -2,11 +2,11 @@
 //! push as a [`Sequence`], replay it several times from the same relative start and fold
 //! the observed final poses into its [`Welford`] statistics.
 
-use exp_core::parry2d::query::Ray;
+use exp_core::parry2d::query::{self, Ray};
 use exp_core::{
     Action, Experience, Footprint, Global, Object, Provenance, Robot, Se2, Sequence, Stationary,
     Welford, World,
-    na::{Point2, Vector2},
+    na::{Isometry2, Point2, Vector2},
     rng::substream_seed,
 };
 use rayon::prelude::*;
@@ -146,9 +146,18 @@ pub fn push_specs(cfg: &ExploreConfig) -> Vec<PushSpec> {
     specs
 }
 
-/// The robot's start pose in the object frame for a push: on the far side of the push
-/// direction, facing along it, its bumper (the footprint's reach along the robot's +x)
-/// `gap_m` short of touching the object's footprint.
+/// The robot's start pose in the object frame for a push: on the push line (the line
+/// through the object's origin along the push direction, shifted `offset_m` to its left),
+/// facing along it, its whole footprint `gap_m` short of touching the object's footprint.
+///
+/// The clearance is between the two footprints, not along the centre line: where the face
+/// the push line meets is oblique to it (a cart pushed at 45 degrees, a chair leg tip), a
+/// bumper placed by the centre line alone would start inside the object and the contact
+/// solver would throw the object away (a tray cart pushed for 1 s at 0.15 m/s at 45 degrees
+/// ended 1.6 m away from such a start, 0.2 m from a clear one).
+///
+/// # Errors
+/// [`Error::PushMissesObject`] if the push line misses the object's footprint.
 pub fn start_pose(
     spec: &PushSpec,
     object: &Footprint,
@@ -161,26 +170,51 @@ pub fn start_pose(
     let far = object.bounding_radius() + 1.0;
     let origin = Point2::from(lateral - heading * far);
     let shape = object.shape();
-    let toi = shape
+    if shape
         .cast_local_ray(&Ray::new(origin, heading), 2.0 * far, true)
-        .ok_or(Error::PushMissesObject {
+        .is_none()
+    {
+        return Err(Error::PushMissesObject {
             direction_rad: spec.direction_rad,
             offset_m: spec.offset_m,
-        })?;
-    let contact = origin + heading * toi;
-    // How far the robot's footprint reaches forward of its origin (its bumper).
-    let reach = robot.bounding_radius() + 1.0;
-    let front = robot
-        .shape()
-        .cast_local_ray(
-            &Ray::new(Point2::new(reach, 0.0), Vector2::new(-1.0, 0.0)),
-            2.0 * reach,
-            true,
+        });
+    }
+    let robot_shape = robot.shape();
+    let place = |t: f64| {
+        let p = lateral + heading * t;
+        Se2::<Object, Robot>::new_unchecked(p.x, p.y, spec.direction_rad)
+    };
+    let dist = |t: f64| {
+        query::distance(
+            place(t).isometry(),
+            robot_shape.as_ref(),
+            &Isometry2::identity(),
+            shape.as_ref(),
         )
-        .map_or(robot.bounding_radius(), |t| reach - t);
-    let back = front + gap_m;
-    let p = contact - heading * back;
-    Ok(Se2::new_unchecked(p.x, p.y, spec.direction_rad))
+        .unwrap_or(0.0)
+    };
+    // From a start where the bounding discs are clear, step along the line to the first
+    // pose closer than the gap, then bisect between the two.
+    let t0 = -(object.bounding_radius() + robot.bounding_radius() + gap_m + 0.01);
+    let step_m = 0.005;
+    let (mut lo, mut hi) = (t0, t0);
+    while dist(hi) >= gap_m {
+        lo = hi;
+        hi += step_m;
+        if hi > -t0 {
+            // Unreachable: the line meets the object, so the robot touches it before the end.
+            return Ok(place(lo));
+        }
+    }
+    for _ in 0..50 {
+        let mid = 0.5 * (lo + hi);
+        if dist(mid) >= gap_m {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok(place(lo))
 }
 
 /// The commands of a push, one per timestep.

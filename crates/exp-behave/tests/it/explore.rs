@@ -1,7 +1,7 @@
 use exp_behave::explore::{
     CommandProfile, ExploreConfig, PushSpec, explore, push_specs, start_pose,
 };
-use exp_core::{Footprint, Se2};
+use exp_core::{ConvexPart, Footprint, Se2};
 
 use crate::toy::{OBJECT_R, ROBOT_R, Toy};
 
@@ -54,6 +54,52 @@ fn start_pose_is_a_gap_away_on_the_far_side() {
         profile: CommandProfile::Straight,
     };
     assert!(start_pose(&miss, &obj, &rob, 0.03).is_err());
+}
+
+fn rectangle(half_x: f64, half_y: f64) -> Footprint {
+    Footprint {
+        parts: vec![ConvexPart::Polygon {
+            points: vec![
+                [-half_x, -half_y],
+                [half_x, -half_y],
+                [half_x, half_y],
+                [-half_x, half_y],
+            ],
+        }],
+    }
+}
+
+#[test]
+fn start_pose_keeps_the_whole_bumper_clear_of_oblique_faces() {
+    // A tray-cart-sized box and the default square robot: pushed at 45 degrees through the
+    // centre, the bumper's corner would reach into the box if only the centre line were
+    // kept clear.
+    let (obj, rob) = (rectangle(0.45, 0.275), rectangle(0.25, 0.25));
+    let (obj_shape, rob_shape) = (obj.shape(), rob.shape());
+    for k in 0..16 {
+        let dir = exp_core::wrap_angle(f64::from(k) * std::f64::consts::TAU / 16.0);
+        for offset_m in [0.0, 0.15] {
+            let spec = PushSpec {
+                direction_rad: dir,
+                offset_m,
+                duration_secs: 1.0,
+                profile: CommandProfile::Straight,
+            };
+            let p = start_pose(&spec, &obj, &rob, 0.03).unwrap();
+            let d = exp_core::parry2d::query::distance(
+                p.isometry(),
+                rob_shape.as_ref(),
+                &exp_core::na::Isometry2::identity(),
+                obj_shape.as_ref(),
+            )
+            .unwrap();
+            assert!((d - 0.03).abs() < 1e-6, "dir {dir}: footprints {d} m apart");
+            // On the push line, facing along it.
+            let lateral = -p.x() * dir.sin() + p.y() * dir.cos();
+            assert!((lateral - offset_m).abs() < 1e-9, "lateral {lateral}");
+            assert!(exp_core::wrap_angle(p.theta() - dir).abs() < 1e-12);
+        }
+    }
 }
 
 #[test]
