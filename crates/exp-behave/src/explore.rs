@@ -28,9 +28,36 @@ pub enum CommandProfile {
     },
 }
 
-/// What to explore. The defaults: 16 directions x 3 durations (1, 2, 3 s) straight through
-/// the centre, plus 16 directions x 2 turning pushes (2.5 s at +-0.35 rad/s), each replayed
-/// 10 times: 80 sequences, 880 simulated pushes.
+/// What to explore.
+///
+/// The defaults: 24 directions x 3 durations (0.5, 1, 1.5 s) straight through the centre,
+/// plus 24 directions x 2 turning pushes (1 s at +-0.35 rad/s), all at 0.15 m/s, each
+/// replayed 10 times: 120 sequences, 1320 simulated pushes. A push moves the object about
+/// 0.1, 0.2 or 0.3 m (straight) and turns it 10-20 degrees (turning).
+///
+/// Why short and slow: in exp-sim the spread over random caster angles grows with how far the
+/// object travels, and hardly with how it travels. A tray cart pushed at 0.3 m/s through its
+/// centre has a heading std of 1.6 deg after 0.23 m (1 s) of contact and 6.6 deg after 0.84 m
+/// (3 s), about 8 deg per metre; a ramped stop that keeps it on the bumper is no better per
+/// metre than letting it roll. But after the robot stops, the object rolls on free for
+/// v^2 / (2 mu_roll g): 0.6 m for the tray cart at 0.3 m/s (mu_roll 0.008), 0.25-0.4 m
+/// for the others, so a 1 s tray-cart push ended 0.82 m away instead of 0.23 m, with a
+/// heading std of 7.2 deg at rest. At 0.15 m/s that tail is 4x shorter (0.1 m), and the
+/// commanded part is short. Short pushes also chain better: if the spread grows linearly with
+/// distance, n independent pushes of d/n end within d/sqrt(n) times the per-metre rate, and
+/// the robot re-plans in between.
+///
+/// Median position std (largest axis) / heading std per experience, seed 1, before (16
+/// directions, 1-3 s and 2.5 s turns at 0.3 m/s) and with these defaults: chair 6.4 cm /
+/// 6.7 deg -> 1.8 cm / 2.9 deg, tray cart 37 cm / 26 deg -> 6.3 cm / 5.1 deg, shopping cart
+/// 14 cm / 14 deg -> 4.2 cm / 3.8 deg, stool 20 cm / 34 deg -> 4.7 cm / 11 deg. The stool
+/// stays worst: from every side the bumper meets its round seat or a leg tip, a single
+/// point it pivots about (40-70 deg of heading std per metre of travel).
+///
+/// Not used by default, measured: off-centre pushes (`offsets_m`) do not steer, because the
+/// flat bumper holds the object's yaw (tray cart pushed 0.2 m off centre: -2 +- 7 deg); a
+/// deceleration ramp (`ramp_secs`) changes nothing at 0.15 m/s, where little is left to
+/// coast; 0.3 m/s with 0.25-0.75 s pushes still coasts (tray cart median 12 cm / 9.5 deg).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ExploreConfig {
     /// Push directions, evenly spaced around the object.
@@ -43,6 +70,13 @@ pub struct ExploreConfig {
     pub turns: Vec<(f64, f64)>,
     /// Push speed, m/s.
     pub speed: f64,
+    /// Deceleration ramp after each push's `duration_secs`, seconds: the command (speed and
+    /// yaw rate alike, so a turn keeps its curvature) falls linearly to zero over this long
+    /// instead of stopping at once. 0 (the default): stop at once. It keeps the object on
+    /// the bumper only if it decelerates slower than rolling resistance alone would
+    /// (0.08-0.18 m/s^2 for the shipped objects); see [`ExploreConfig`] for why it is off.
+    #[serde(default)]
+    pub ramp_secs: f64,
     /// Replays per new sequence.
     pub replays: usize,
     /// Sequence timestep, seconds.
@@ -61,11 +95,12 @@ pub struct ExploreConfig {
 impl Default for ExploreConfig {
     fn default() -> Self {
         Self {
-            directions: 16,
+            directions: 24,
             offsets_m: vec![0.0],
-            durations_secs: vec![1.0, 2.0, 3.0],
-            turns: vec![(2.5, 0.35), (2.5, -0.35)],
-            speed: 0.3,
+            durations_secs: vec![0.5, 1.0, 1.5],
+            turns: vec![(1.0, 0.35), (1.0, -0.35)],
+            speed: 0.15,
+            ramp_secs: 0.0,
             replays: 10,
             dt_secs: 0.05,
             start_gap_m: 0.03,
@@ -217,9 +252,11 @@ pub fn start_pose(
     Ok(place(lo))
 }
 
-/// The commands of a push, one per timestep.
+/// The commands of a push, one per timestep: `spec.duration_secs` at the push command, then
+/// `ramp_secs` over which it falls linearly to zero (the last ramp command is the smallest
+/// non-zero one; the stop that follows belongs to the rest wait).
 #[must_use]
-pub fn commands(spec: &PushSpec, speed: f64, dt_secs: f64) -> Vec<Action> {
+pub fn commands(spec: &PushSpec, speed: f64, ramp_secs: f64, dt_secs: f64) -> Vec<Action> {
     let n = (spec.duration_secs / dt_secs).round().max(1.0) as usize;
     let a = match spec.profile {
         CommandProfile::Straight => Action {
@@ -233,7 +270,17 @@ pub fn commands(spec: &PushSpec, speed: f64, dt_secs: f64) -> Vec<Action> {
             vtheta: yaw_rate,
         },
     };
-    vec![a; n]
+    let m = (ramp_secs.max(0.0) / dt_secs).round() as usize;
+    let mut out = vec![a; n];
+    out.extend((0..m).map(|k| {
+        let f = (m - k) as f64 / (m + 1) as f64;
+        Action {
+            vx: a.vx * f,
+            vy: a.vy * f,
+            vtheta: a.vtheta * f,
+        }
+    }));
+    out
 }
 
 /// Runs `actions` in `world`, recording every step, then waits (commanding zero) until the
@@ -303,6 +350,11 @@ where
             reason: format!("dt_secs must be positive, got {}", cfg.dt_secs),
         });
     }
+    if !(cfg.ramp_secs.is_finite() && cfg.ramp_secs >= 0.0) {
+        return Err(Error::Config {
+            reason: format!("ramp_secs must be zero or positive, got {}", cfg.ramp_secs),
+        });
+    }
     let specs = push_specs(cfg);
     let starts: Vec<Se2<Object, Robot>> = specs
         .iter()
@@ -324,7 +376,7 @@ where
             })
             .map_err(Error::world)?;
             let t0 = w.now_secs();
-            let acts = commands(spec, cfg.speed, cfg.dt_secs);
+            let acts = commands(spec, cfg.speed, cfg.ramp_secs, cfg.dt_secs);
             let (seq, settled) = record(&mut w, &acts, cfg.dt_secs, &cfg.rest)?;
             progress(1);
             Ok((seq, settled, w.now_secs() - t0))

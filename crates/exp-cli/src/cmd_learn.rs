@@ -30,10 +30,10 @@ pub struct LearnArgs {
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Replays per new sequence.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = ExploreConfig::default().replays)]
     replays: usize,
     /// Push directions around the object.
-    #[arg(long, default_value_t = 16)]
+    #[arg(long, default_value_t = ExploreConfig::default().directions)]
     directions: usize,
     /// Print a JSON summary (and no progress bar).
     #[arg(long)]

@@ -1,5 +1,5 @@
 use exp_behave::explore::{
-    CommandProfile, ExploreConfig, PushSpec, explore, push_specs, start_pose,
+    CommandProfile, ExploreConfig, PushSpec, commands, explore, push_specs, start_pose,
 };
 use exp_core::{ConvexPart, Footprint, Se2};
 
@@ -100,6 +100,26 @@ fn start_pose_keeps_the_whole_bumper_clear_of_oblique_faces() {
             assert!(exp_core::wrap_angle(p.theta() - dir).abs() < 1e-12);
         }
     }
+}
+
+#[test]
+fn commands_hold_the_push_then_ramp_down_linearly() {
+    let spec = PushSpec {
+        direction_rad: 0.0,
+        offset_m: 0.0,
+        duration_secs: 1.0,
+        profile: CommandProfile::Turn { yaw_rate: 0.4 },
+    };
+    assert_eq!(commands(&spec, 0.2, 0.0, 0.05).len(), 20);
+    let acts = commands(&spec, 0.2, 0.5, 0.05);
+    assert_eq!(acts.len(), 30);
+    assert!(acts[..20].iter().all(|a| a.vx == 0.2 && a.vtheta == 0.4));
+    for w in acts[19..].windows(2) {
+        assert!(w[1].vx < w[0].vx && w[1].vx > 0.0);
+        // The same curvature all the way down.
+        assert!((w[1].vtheta / w[1].vx - 2.0).abs() < 1e-12);
+    }
+    assert!((acts[29].vx - 0.2 / 11.0).abs() < 1e-12);
 }
 
 #[test]
