@@ -3,10 +3,14 @@
 //!
 //! For each step: travel to the push start (a transit planned around the object where it
 //! actually is), replay the experience's commands open loop, let the object settle, observe.
-//! If the observed pose is outside the step's expected distribution (squared Mahalanobis
-//! distance beyond a chi-square bound with 3 degrees of freedom), or the next transit is
-//! blocked, or the next push replayed from where the object really is would not be
-//! collision-free, re-plan from the observed pose. Stop at success (the paper's criterion: within
+//! Two tests follow every push. The push itself: is the observed pose inside the push's
+//! learned outcome distribution, placed where the object really started (squared Mahalanobis
+//! distance within a chi-square bound with 3 degrees of freedom)? And the plan: has the
+//! object drifted farther from the plan's expected pose than a bound? (Each push is tested
+//! from where it really started, so that small deviations, which add up along a plan, do
+//! not count as a push gone wrong.) If either fails, or the next transit is blocked, or the
+//! next push replayed from where the object really is would not be collision-free, re-plan
+//! from the observed pose. Stop at success (the paper's criterion: within
 //! 0.2 m and pi/9 rad of the goal), or after a bounded number of re-plans or pushes.
 
 use std::time::Instant;
@@ -37,9 +41,17 @@ pub struct ExecuteConfig {
     /// (0.05 m, 0.05 m, 5 deg): the spread ten replays in a clean start underestimate once
     /// the robot's approach adds its own alignment error.
     pub floor_std: [f64; 3],
+    /// The object counts as off its plan, and execution re-plans, when it rests farther than
+    /// this from the plan's expected pose, metres. Default 0.25: more than the goal
+    /// tolerance, so a plan still ends in or near the goal region; the remaining pushes are
+    /// re-checked for safety from where the object really is before each one.
+    pub drift_m: f64,
+    /// ... or turned farther than this from it, radians. Default 15 deg.
+    pub drift_rad: f64,
     /// Re-plans allowed before giving up. Default 20.
     pub max_replans: usize,
-    /// Pushes allowed before giving up. Default 120.
+    /// Pushes allowed before giving up. Default 200 (the learned pushes move an object 0.1-0.3 m
+    /// each, so a 12 m transport takes 50-100).
     pub max_pushes: usize,
     /// Goal distance tolerance, metres (paper: 0.2).
     pub goal_tolerance_m: f64,
@@ -76,8 +88,10 @@ impl Default for ExecuteConfig {
         Self {
             chi2_bound: CHI2_3DOF_99,
             floor_std: [0.05, 0.05, 5f64.to_radians()],
-            max_replans: 20,
-            max_pushes: 120,
+            drift_m: 0.3,
+            drift_rad: 20f64.to_radians(),
+            max_replans: 60,
+            max_pushes: 200,
             goal_tolerance_m: 0.2,
             goal_tolerance_rad: std::f64::consts::PI / 9.0,
             drive: DriveConfig::default(),
@@ -128,8 +142,10 @@ impl std::fmt::Display for Failure {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ReplanReason {
-    /// The object ended outside the step's expected distribution.
+    /// The object ended outside the push's outcome distribution (placed where it started).
     Strayed,
+    /// The object drifted farther from the plan's expected pose than the drift bound.
+    Drifted,
     /// No transit to the next push's start pose exists (or the robot could not follow it).
     TransitBlocked,
     /// The plan ran out of steps without reaching the goal region.
@@ -164,8 +180,10 @@ pub enum Event {
         experience: u32,
         /// Where the object started.
         object_start: [f64; 3],
-        /// The mean the plan expected.
+        /// The mean of the push's learned outcome from where the object started.
         expected: [f64; 3],
+        /// The mean the plan expected (from where the plan expected the object to start).
+        planned: [f64; 3],
         /// Where the object came to rest.
         observed: [f64; 3],
         /// Squared Mahalanobis distance of the observation (floored covariance).
@@ -329,14 +347,22 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             if cfg.learn {
                 learn_outcome(library, planned_step.experience, &start, &after.object);
             }
-            let expected: PoseGaussian<Global, Object> =
-                planned_step.expected.with_floor(&floor)?;
-            let d2 = expected.mahalanobis_squared(&after.object);
+            // The push's own outcome distribution, from where the object really started.
+            let start_s: Se2<Global, Stationary> = start.retag();
+            let own: PoseGaussian<Global, Object> =
+                experience_outcome(library, planned_step.experience)
+                    .transformed(&start_s)
+                    .with_floor(&floor)?;
+            let d2 = own.mahalanobis_squared(&after.object);
+            let planned_mean = planned_step.expected.mean();
+            let drifted = after.object.distance(&planned_mean) > cfg.drift_m
+                || after.object.angle_to(&planned_mean) > cfg.drift_rad;
             report.events.push(Event::Pushed {
                 time_secs: after.time_secs,
                 experience: planned_step.experience,
                 object_start: start.to_array(),
-                expected: expected.mean().to_array(),
+                expected: own.mean().to_array(),
+                planned: planned_mean.to_array(),
                 observed: after.object.to_array(),
                 mahalanobis_sq: d2,
             });
@@ -344,8 +370,13 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                 report.success = true;
                 break 'replan;
             }
-            if cfg.monitor && d2 > cfg.chi2_bound {
-                if !note_replan(&mut report, ReplanReason::Strayed, &after, cfg) {
+            if cfg.monitor && (d2 > cfg.chi2_bound || drifted) {
+                let reason = if d2 > cfg.chi2_bound {
+                    ReplanReason::Strayed
+                } else {
+                    ReplanReason::Drifted
+                };
+                if !note_replan(&mut report, reason, &after, cfg) {
                     break 'replan;
                 }
                 continue 'replan;
@@ -487,6 +518,15 @@ enum PushOutcome {
     TransitFailed,
     /// The object moved during the transit.
     Disturbed,
+}
+
+/// The learned outcome distribution of an experience (relative to where the object starts).
+/// The planner only uses experiences of the library, so the id is known.
+fn experience_outcome(library: &Library, experience: u32) -> PoseGaussian<Stationary, Object> {
+    library
+        .get(experience)
+        .map(exp_core::Experience::outcome_gaussian)
+        .unwrap_or_else(|| PoseGaussian::certain(Se2::identity()))
 }
 
 /// Folds an executed push's outcome, relative to where the object really started, into the

@@ -24,12 +24,15 @@ pub struct RunOptions {
     /// spread and for the robot to get behind the object for the next push, where a plan
     /// hugging the furniture strands the object in spots no learned push leaves safely.
     pub wide_clearance_m: f64,
-    /// Largest Exp-RRT tree with the wide clearance (default 5000): where it finds nothing
+    /// Largest Exp-RRT tree with the wide clearance (default 2000): where it finds nothing
     /// quickly, the narrower clearance takes over.
     pub wide_max_nodes: usize,
     /// The simulator.
     pub sim: SimConfig,
-    /// The planner.
+    /// The planner. Default: the paper's settings but at most 12,000 nodes per plan
+    /// (not 33,750): execution re-plans from wherever the object is, often a dozen times
+    /// per run, and measured on the benchmark the searches that need more nodes than that
+    /// were mostly the ones that fail anyway, and took 80% of the planning time.
     pub planner: ExpRrtConfig,
     /// Execution and monitoring.
     pub execute: ExecuteConfig,
@@ -42,10 +45,13 @@ impl Default for RunOptions {
         Self {
             clearance_m: 0.03,
             wide_clearance_m: 0.15,
-            wide_max_nodes: 5000,
+            wide_max_nodes: 2000,
             min_keep_fraction: Some(0.5),
             sim: SimConfig::default(),
-            planner: ExpRrtConfig::default(),
+            planner: ExpRrtConfig {
+                max_nodes: 12_000,
+                ..ExpRrtConfig::default()
+            },
             execute: ExecuteConfig::default(),
             seed: 0,
         }
