@@ -294,6 +294,26 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             report.success = true;
             break;
         }
+        // A robot left touching an obstacle or the object has no transit to start from:
+        // first step it clear, straight and slowly, to the nearest spot where it stands free.
+        if planners
+            .iter()
+            .all(|p| p.check_robot_pose(&obs.robot, &obs.object).is_err())
+            && let Some(checker) = planners.last()
+            && let Some(free) = nearest_free_robot_pose(checker, &obs)
+        {
+            let slow = DriveConfig {
+                max_speed: cfg.approach_speed.min(cfg.drive.max_speed),
+                ..cfg.drive
+            };
+            tracing::info!(
+                x = free.x(),
+                y = free.y(),
+                "stepping the robot clear before planning"
+            );
+            follow_path(world, &[obs.robot, free], &slow, observer).map_err(Error::world)?;
+        }
+        let obs = world.observe();
         let Some((plan, planner, with_transit)) =
             timed_plan(planners, &obs, &goal, transit_required, rng, &mut report)
         else {
@@ -483,10 +503,26 @@ fn push_once<W: World, O: Observer + ?Sized>(
         settle(world, sequence.dt_secs(), &cfg.rest, observer).map_err(Error::world)?;
     // After a push the robot stands against the object: back off along the way it came
     // so that planning and the next transit do not start (and slide) in contact.
-    if cfg.backoff_m > 0.0 {
-        let backoff_secs = cfg.backoff_m / cfg.drive.max_speed.min(0.25);
+    // Only as far as the way behind the robot is clear: reversing blindly into a wall would
+    // be a collision, and a robot left touching one has no transit to start from.
+    let here = world.observe();
+    let backoff_m = [1.0, 2.0 / 3.0, 1.0 / 3.0]
+        .into_iter()
+        .map(|f| f * cfg.backoff_m)
+        .find(|&d| {
+            let n = (d / 0.02).ceil().max(1.0) as usize;
+            (1..=n).all(|j| {
+                let back = Se2::<Robot, Robot>::new_unchecked(-d * j as f64 / n as f64, 0.0, 0.0);
+                planner
+                    .check_robot_pose(&(here.robot * back), &here.object)
+                    .is_ok()
+            })
+        })
+        .unwrap_or(0.0);
+    if backoff_m > 0.0 {
+        let backoff_secs = backoff_m / cfg.drive.max_speed.min(0.25);
         let n = (backoff_secs / cfg.drive.dt_secs).ceil() as usize;
-        let v = cfg.backoff_m / (n as f64 * cfg.drive.dt_secs);
+        let v = backoff_m / (n as f64 * cfg.drive.dt_secs);
         for _ in 0..n {
             step(
                 world,
@@ -518,6 +554,36 @@ enum PushOutcome {
     TransitFailed,
     /// The object moved during the transit.
     Disturbed,
+}
+
+/// The nearest pose, 5-30 cm away in one of 16 directions and at the same heading, where
+/// the robot stands clear of the obstacles and the object (by `planner`'s checks), reached
+/// by a straight line that is clear after its first 2 cm.
+fn nearest_free_robot_pose(
+    planner: &ExpRrtPlanner,
+    obs: &exp_core::Observation,
+) -> Option<Se2<Global, Robot>> {
+    for d in [0.05_f64, 0.1, 0.15, 0.2, 0.3] {
+        for k in 0..16 {
+            let a = f64::from(k) * std::f64::consts::TAU / 16.0;
+            let at = |t: f64| {
+                Se2::<Global, Robot>::new_unchecked(
+                    obs.robot.x() + t * a.cos(),
+                    obs.robot.y() + t * a.sin(),
+                    obs.robot.theta(),
+                )
+            };
+            let n = (d / 0.01).ceil() as usize;
+            let clear = (1..=n)
+                .map(|j| d * j as f64 / n as f64)
+                .filter(|&t| t >= 0.02)
+                .all(|t| planner.check_robot_pose(&at(t), &obs.object).is_ok());
+            if clear {
+                return Some(at(d));
+            }
+        }
+    }
+    None
 }
 
 /// The learned outcome distribution of an experience (relative to where the object starts).
