@@ -364,9 +364,6 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             report.pushes += 1;
             transit_required = false;
 
-            if cfg.learn {
-                learn_outcome(library, planned_step.experience, &start, &after.object);
-            }
             // The push's own outcome distribution, from where the object really started.
             let start_s: Se2<Global, Stationary> = start.retag();
             let own: PoseGaussian<Global, Object> =
@@ -374,6 +371,11 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                     .transformed(&start_s)
                     .with_floor(&floor)?;
             let d2 = own.mahalanobis_squared(&after.object);
+            // Learning while working: this outcome joins the statistics after the test above
+            // (which must not see it).
+            if cfg.learn {
+                learn_outcome(library, planned_step.experience, &start, &after.object);
+            }
             let planned_mean = planned_step.expected.mean();
             let drifted = after.object.distance(&planned_mean) > cfg.drift_m
                 || after.object.angle_to(&planned_mean) > cfg.drift_rad;
