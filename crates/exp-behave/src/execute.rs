@@ -269,6 +269,10 @@ fn floor_matrix(std: &[f64; 3]) -> Matrix3<f64> {
 /// and still plans out of tight spots.) `library` must be the library they were built from; with `cfg.learn` every
 /// executed push's outcome (relative to where the object actually started) is folded into
 /// its experience's statistics. Every control tick is reported to `observer`.
+// One loop over plans and their steps, with labelled `continue`s for the re-plans; the tests
+// and motions it calls are functions of their own, and splitting the loop would scatter its
+// control flow.
+#[allow(clippy::too_many_lines)]
 pub fn execute<W: World, O: Observer + ?Sized>(
     world: &mut W,
     planners: &[&ExpRrtPlanner],
@@ -294,25 +298,7 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             report.success = true;
             break;
         }
-        // A robot left touching an obstacle or the object has no transit to start from:
-        // first step it clear, straight and slowly, to the nearest spot where it stands free.
-        if planners
-            .iter()
-            .all(|p| p.check_robot_pose(&obs.robot, &obs.object).is_err())
-            && let Some(checker) = planners.last()
-            && let Some(free) = nearest_free_robot_pose(checker, &obs)
-        {
-            let slow = DriveConfig {
-                max_speed: cfg.approach_speed.min(cfg.drive.max_speed),
-                ..cfg.drive
-            };
-            tracing::info!(
-                x = free.x(),
-                y = free.y(),
-                "stepping the robot clear before planning"
-            );
-            follow_path(world, &[obs.robot, free], &slow, observer).map_err(Error::world)?;
-        }
+        step_clear_if_stuck(world, planners, cfg, observer)?;
         let obs = world.observe();
         let Some((plan, planner, with_transit)) =
             timed_plan(planners, &obs, &goal, transit_required, rng, &mut report)
@@ -364,27 +350,17 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             report.pushes += 1;
             transit_required = false;
 
-            // The push's own outcome distribution, from where the object really started.
-            let start_s: Se2<Global, Stationary> = start.retag();
-            let own: PoseGaussian<Global, Object> =
-                experience_outcome(library, planned_step.experience)
-                    .transformed(&start_s)
-                    .with_floor(&floor)?;
-            let d2 = own.mahalanobis_squared(&after.object);
-            // Learning while working: this outcome joins the statistics after the test above
-            // (which must not see it).
+            let (own, d2) = push_test(library, planned_step.experience, &start, &after, &floor)?;
+            // Learning while working, after the test (which must not see this outcome).
             if cfg.learn {
                 learn_outcome(library, planned_step.experience, &start, &after.object);
             }
-            let planned_mean = planned_step.expected.mean();
-            let drifted = after.object.distance(&planned_mean) > cfg.drift_m
-                || after.object.angle_to(&planned_mean) > cfg.drift_rad;
             report.events.push(Event::Pushed {
                 time_secs: after.time_secs,
                 experience: planned_step.experience,
                 object_start: start.to_array(),
                 expected: own.mean().to_array(),
-                planned: planned_mean.to_array(),
+                planned: planned_step.expected.mean().to_array(),
                 observed: after.object.to_array(),
                 mahalanobis_sq: d2,
             });
@@ -392,12 +368,9 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                 report.success = true;
                 break 'replan;
             }
-            if cfg.monitor && (d2 > cfg.chi2_bound || drifted) {
-                let reason = if d2 > cfg.chi2_bound {
-                    ReplanReason::Strayed
-                } else {
-                    ReplanReason::Drifted
-                };
+            if let Some(reason) =
+                monitor_verdict(cfg, d2, &after.object, &planned_step.expected.mean())
+            {
                 if !note_replan(&mut report, reason, &after, cfg) {
                     break 'replan;
                 }
@@ -588,13 +561,76 @@ fn nearest_free_robot_pose(
     None
 }
 
-/// The learned outcome distribution of an experience (relative to where the object starts).
-/// The planner only uses experiences of the library, so the id is known.
-fn experience_outcome(library: &Library, experience: u32) -> PoseGaussian<Stationary, Object> {
-    library
-        .get(experience)
-        .map(exp_core::Experience::outcome_gaussian)
-        .unwrap_or_else(|| PoseGaussian::certain(Se2::identity()))
+/// Whether a push calls for a re-plan (with monitoring on): it strayed from its own outcome
+/// distribution (`d2` beyond the chi-square bound), or the object drifted beyond the drift
+/// bound from the plan's expected pose.
+fn monitor_verdict(
+    cfg: &ExecuteConfig,
+    d2: f64,
+    observed: &Se2<Global, Object>,
+    planned: &Se2<Global, Object>,
+) -> Option<ReplanReason> {
+    if !cfg.monitor {
+        None
+    } else if d2 > cfg.chi2_bound {
+        Some(ReplanReason::Strayed)
+    } else if observed.distance(planned) > cfg.drift_m || observed.angle_to(planned) > cfg.drift_rad
+    {
+        Some(ReplanReason::Drifted)
+    } else {
+        None
+    }
+}
+
+/// The monitoring test of one push: the push's learned outcome distribution placed where the
+/// object really started (its covariance floored), and the squared Mahalanobis distance of
+/// the observed rest pose from it.
+fn push_test(
+    library: &Library,
+    experience: u32,
+    start: &Se2<Global, Object>,
+    after: &exp_core::Observation,
+    floor: &Matrix3<f64>,
+) -> Result<(PoseGaussian<Global, Object>, f64)> {
+    let start_s: Se2<Global, Stationary> = start.retag();
+    // The planner only uses experiences of the library, so the id is known.
+    let outcome = library.get(experience).map_or_else(
+        || PoseGaussian::certain(Se2::identity()),
+        exp_core::Experience::outcome_gaussian,
+    );
+    let own = outcome.transformed(&start_s).with_floor(floor)?;
+    let d2 = own.mahalanobis_squared(&after.object);
+    Ok((own, d2))
+}
+
+/// A robot left touching an obstacle or the object has no transit to start from: this steps
+/// it clear, straight and slowly, to the nearest spot where it stands free (if there is one
+/// within 30 cm; otherwise planning goes ahead and reports what it finds).
+fn step_clear_if_stuck<W: World, O: Observer + ?Sized>(
+    world: &mut W,
+    planners: &[&ExpRrtPlanner],
+    cfg: &ExecuteConfig,
+    observer: &mut O,
+) -> Result<()> {
+    let obs = world.observe();
+    if planners
+        .iter()
+        .all(|p| p.check_robot_pose(&obs.robot, &obs.object).is_err())
+        && let Some(checker) = planners.last()
+        && let Some(free) = nearest_free_robot_pose(checker, &obs)
+    {
+        let slow = DriveConfig {
+            max_speed: cfg.approach_speed.min(cfg.drive.max_speed),
+            ..cfg.drive
+        };
+        tracing::info!(
+            x = free.x(),
+            y = free.y(),
+            "stepping the robot clear before planning"
+        );
+        follow_path(world, &[obs.robot, free], &slow, observer).map_err(Error::world)?;
+    }
+    Ok(())
 }
 
 /// Folds an executed push's outcome, relative to where the object really started, into the

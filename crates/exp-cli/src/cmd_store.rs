@@ -248,6 +248,7 @@ fn final_stats(e: &Experience) -> (Value, Value) {
 }
 
 #[allow(clippy::needless_pass_by_value)] // every subcommand's `run` takes its args
+#[allow(clippy::too_many_lines)] // one table printed; rustfmt puts `outln!` arguments on lines of their own
 pub fn run_inspect(a: InspectArgs) -> anyhow::Result<()> {
     let (lib, info) = load(&a.library)?;
     let total: u64 = lib.experiences.iter().map(|e| e.outcome.count()).sum();

@@ -291,7 +291,7 @@ impl GeodesicField {
                 !map.collides_shape(&shape, &iso)
                     && blocker.as_ref().is_none_or(|(s, b)| {
                         exp_core::parry2d::query::distance(&iso, shape.as_ref(), b, s.as_ref())
-                            .map_or(false, |d| d > 0.0)
+                            .is_ok_and(|d| d > 0.0)
                     })
             })
             .collect();
@@ -312,7 +312,7 @@ impl GeodesicField {
             if d > dist[k] {
                 continue;
             }
-            let (i, j) = ((k % nx) as isize, (k / nx) as isize);
+            let (i, j) = ((k % nx).cast_signed(), (k / nx).cast_signed());
             for (di, dj, w) in [
                 (1, 0, cell),
                 (-1, 0, cell),
@@ -369,9 +369,19 @@ impl GeodesicField {
 }
 
 /// A total order on finite distances for the heap.
-#[derive(Debug, Clone, Copy, PartialEq, PartialOrd)]
+#[derive(Debug, Clone, Copy)]
 struct OrdF64(f64);
+impl PartialEq for OrdF64 {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == std::cmp::Ordering::Equal
+    }
+}
 impl Eq for OrdF64 {}
+impl PartialOrd for OrdF64 {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
 impl Ord for OrdF64 {
     fn cmp(&self, other: &Self) -> std::cmp::Ordering {
         self.0.total_cmp(&other.0)
