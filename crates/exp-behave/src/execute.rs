@@ -744,3 +744,126 @@ fn plan_error_text(e: &PlanError) -> String {
     }
     s
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    fn pose(x: f64, y: f64, t: f64) -> Se2<Global, Object> {
+        Se2::new_unchecked(x, y, t)
+    }
+
+    #[test]
+    fn a_push_strays_by_its_own_distribution_and_drifts_by_the_plan() {
+        let cfg = ExecuteConfig::default();
+        let planned = pose(2.0, 1.0, 0.3);
+        // Inside both bounds: carry on.
+        assert_eq!(
+            monitor_verdict(&cfg, 3.0, &pose(2.1, 1.1, 0.35), &planned),
+            None
+        );
+        // Outside the push's own distribution: strayed, wherever the plan expected it.
+        assert_eq!(
+            monitor_verdict(&cfg, cfg.chi2_bound + 0.1, &planned, &planned),
+            Some(ReplanReason::Strayed)
+        );
+        // A push that behaved as learned, but the object is off the plan by more than the
+        // drift bound in position or in heading: drifted.
+        let off = cfg.drift_m + 0.01;
+        assert_eq!(
+            monitor_verdict(&cfg, 1.0, &pose(2.0 + off, 1.0, 0.3), &planned),
+            Some(ReplanReason::Drifted)
+        );
+        assert_eq!(
+            monitor_verdict(
+                &cfg,
+                1.0,
+                &pose(2.0, 1.0, 0.3 + cfg.drift_rad + 0.01),
+                &planned
+            ),
+            Some(ReplanReason::Drifted)
+        );
+        // Monitoring off (the ablation): never.
+        let blind = ExecuteConfig {
+            monitor: false,
+            ..cfg
+        };
+        assert_eq!(
+            monitor_verdict(&blind, 1e9, &pose(9.0, 9.0, 3.0), &planned),
+            None
+        );
+    }
+
+    #[test]
+    fn the_push_test_places_the_learned_outcome_where_the_object_started() {
+        use exp_core::{Footprint, Sample, Sequence, Welford};
+        // A library with one experience whose outcome is 0.5 m ahead, std 1 cm.
+        let mut lib = Library::new(
+            "t",
+            Footprint::circle(0.3).unwrap(),
+            Footprint::circle(0.25).unwrap(),
+        );
+        let seq = Sequence::new(
+            0.05,
+            vec![
+                Sample {
+                    robot_in_object: Se2::new_unchecked(-0.6, 0.0, 0.0),
+                    action: Action::stop(),
+                    object_in_stationary: Se2::identity(),
+                },
+                Sample {
+                    robot_in_object: Se2::new_unchecked(-0.1, 0.0, 0.0),
+                    action: Action::stop(),
+                    object_in_stationary: Se2::new_unchecked(0.5, 0.0, 0.0),
+                },
+            ],
+        )
+        .unwrap();
+        let mut w = Welford::new();
+        for (dx, dy, dt) in [(0.01, 0.0, 0.0), (-0.01, 0.01, 0.01), (0.0, -0.01, -0.01)] {
+            w.push(&Se2::<Stationary, Object>::new_unchecked(0.5 + dx, dy, dt));
+        }
+        lib.experiences.push(exp_core::Experience {
+            id: 0,
+            sequence: seq,
+            outcome: w,
+            provenance: exp_core::Provenance::SelfExploration {
+                seed: 0,
+                world: "test".to_owned(),
+            },
+        });
+        let floor = floor_matrix(&[0.001, 0.001, 0.001]);
+        // Started at (3, 4) facing +y: the outcome is expected at (3, 4.5).
+        let start = pose(3.0, 4.0, std::f64::consts::FRAC_PI_2);
+        let obs = |o: Se2<Global, Object>| exp_core::Observation {
+            time_secs: 0.0,
+            robot: Se2::identity(),
+            object: o,
+        };
+        let (own, d2) = push_test(
+            &lib,
+            0,
+            &start,
+            &obs(pose(3.0, 4.5, std::f64::consts::FRAC_PI_2)),
+            &floor,
+        )
+        .unwrap();
+        assert!(
+            own.mean().distance(&pose(3.0, 4.5, 0.0)) < 0.01,
+            "{:?}",
+            own.mean()
+        );
+        assert!(d2 < 3.0, "{d2}");
+        // 0.5 m ahead in the global +x instead is far outside it.
+        let (_, far) = push_test(
+            &lib,
+            0,
+            &start,
+            &obs(pose(3.5, 4.0, std::f64::consts::FRAC_PI_2)),
+            &floor,
+        )
+        .unwrap();
+        assert!(far > 100.0, "{far}");
+    }
+}
