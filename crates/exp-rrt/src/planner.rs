@@ -510,10 +510,8 @@ impl ExpRrtPlanner {
     pub fn check_push(&self, experience: u32, object_start: &Se2<Global, Object>) -> Option<bool> {
         let i = self.primitives.iter().position(|p| p.id == experience)?;
         let mut counters = Counters::default();
-        Some(match self.start_contact(object_start) {
-            Some(d0) => self.push_free_from_contact(i, &object_start.retag(), d0, &mut counters),
-            None => self.push_free(i, &object_start.retag(), &mut counters),
-        })
+        let depth = self.start_contact(object_start);
+        Some(self.push_free(i, &object_start.retag(), depth, &mut counters))
     }
 
     /// A collision-free robot transit from `from` to `to` with the object resting at
@@ -824,8 +822,17 @@ impl ExpRrtPlanner {
         }
     }
 
-    /// The full collision check of primitive `i` pushed from `g_s`: true if free.
-    fn push_free(&self, i: usize, g_s: &Se2<Global, Stationary>, c: &mut Counters) -> bool {
+    /// The full collision check of primitive `i` pushed from `g_s`: true if free. With
+    /// `start_depth` (a start in contact that deep, see [`ExpRrtPlanner::start_contact`]) the
+    /// object's swept footprint may touch what the start touches but never cut deeper; the
+    /// outcome (mean and sigma points) and the robot's sweep must be clear as always.
+    fn push_free(
+        &self,
+        i: usize,
+        g_s: &Se2<Global, Stationary>,
+        start_depth: Option<f64>,
+        c: &mut Counters,
+    ) -> bool {
         c.full_checks += 1;
         let prim = &self.primitives[i];
         let iso = g_s.isometry();
@@ -846,30 +853,35 @@ impl ExpRrtPlanner {
             c.broad_phase_clear += 1;
             return true;
         }
-        let mut collides = |shape: &PlacedShape, at: &Isometry2<f64>| {
+        // Whether `shape` at `at` collides or, with `allowed`, cuts deeper than that.
+        let mut hits = |shape: &PlacedShape, at: &Isometry2<f64>, allowed: Option<f64>| {
             c.shape_checks += 1;
-            self.checker.collides(shape, at)
+            match allowed {
+                None => self.checker.collides(shape, at),
+                Some(d) => self.checker.penetration(shape, at) > d,
+            }
         };
         // The final mean first: the likeliest to collide of all the placements.
         let mean = *g_s * prim.mean;
-        if collides(&self.object, mean.isometry()) {
+        if hits(&self.object, mean.isometry(), None) {
             return false;
         }
         if self.config.check_sigma_points {
             let expected = prim.outcome.transformed(g_s);
             for sp in &expected.sigma_points(self.config.sigma)[1..] {
-                if collides(&self.object, sp.pose.isometry()) {
+                if hits(&self.object, sp.pose.isometry(), None) {
                     return false;
                 }
             }
         }
+        let sweep_allowed = start_depth.map(|d0| d0 + 1e-4);
         for local in &prim.object_sweep {
-            if collides(&self.object, &(iso * local)) {
+            if hits(&self.object, &(iso * local), sweep_allowed) {
                 return false;
             }
         }
         for local in &prim.robot_sweep {
-            if collides(&self.robot, &(iso * local)) {
+            if hits(&self.robot, &(iso * local), None) {
                 return false;
             }
         }
@@ -894,49 +906,6 @@ impl ExpRrtPlanner {
         }
         let d = self.checker.penetration(&self.object, pose.isometry());
         (d <= tol).then_some(d)
-    }
-
-    /// [`ExpRrtPlanner::push_free`] for a start in contact `start_depth` deep: the object's
-    /// swept footprint may touch what the start touches but never cut deeper; the outcome
-    /// (mean and sigma points) and the robot's sweep must be clear as always.
-    fn push_free_from_contact(
-        &self,
-        i: usize,
-        g_s: &Se2<Global, Stationary>,
-        start_depth: f64,
-        c: &mut Counters,
-    ) -> bool {
-        c.full_checks += 1;
-        let prim = &self.primitives[i];
-        let iso = g_s.isometry();
-        let mean = *g_s * prim.mean;
-        c.shape_checks += 1;
-        if self.checker.collides(&self.object, mean.isometry()) {
-            return false;
-        }
-        if self.config.check_sigma_points {
-            let expected = prim.outcome.transformed(g_s);
-            for sp in &expected.sigma_points(self.config.sigma)[1..] {
-                c.shape_checks += 1;
-                if self.checker.collides(&self.object, sp.pose.isometry()) {
-                    return false;
-                }
-            }
-        }
-        let allowed = start_depth + 1e-4;
-        for local in &prim.object_sweep {
-            c.shape_checks += 1;
-            if self.checker.penetration(&self.object, &(iso * local)) > allowed {
-                return false;
-            }
-        }
-        for local in &prim.robot_sweep {
-            c.shape_checks += 1;
-            if self.checker.collides(&self.robot, &(iso * local)) {
-                return false;
-            }
-        }
-        true
     }
 }
 
@@ -1116,13 +1085,8 @@ impl PushExtender<'_> {
         self.tried[base + i / 64] |= 1 << (i % 64);
         self.untried -= 1;
         let g_s: Se2<Global, Stationary> = from.state.retag();
-        let free = match self.start_depth {
-            Some(d0) if from.incoming.is_none() => {
-                planner.push_free_from_contact(i, &g_s, d0, &mut self.counters)
-            }
-            _ => planner.push_free(i, &g_s, &mut self.counters),
-        };
-        if !free {
+        let depth = self.start_depth.filter(|_| from.incoming.is_none());
+        if !planner.push_free(i, &g_s, depth, &mut self.counters) {
             return None;
         }
         let prim = &planner.primitives[i];
