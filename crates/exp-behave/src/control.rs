@@ -126,11 +126,41 @@ pub fn follow_path<W: World, O: Observer + ?Sized>(
     cfg: &DriveConfig,
     observer: &mut O,
 ) -> Result<bool, W::Error> {
+    let followed = follow_path_guarded(world, path, cfg, observer, |_| false)?;
+    Ok(followed == Followed::Reached)
+}
+
+/// How [`follow_path_guarded`] ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Followed {
+    /// The robot reached the last pose.
+    Reached,
+    /// A waypoint's timeout ran out.
+    TimedOut,
+    /// The guard asked to stop.
+    Stopped,
+}
+
+/// [`follow_path`], checking `stop` on every observation: when it returns true the robot
+/// stops where it is (a transit that moves the object is stopped at once, before it shoves
+/// the object into the furniture).
+pub fn follow_path_guarded<W: World, O: Observer + ?Sized>(
+    world: &mut W,
+    path: &[Se2<Global, Robot>],
+    cfg: &DriveConfig,
+    observer: &mut O,
+    mut stop: impl FnMut(&Observation) -> bool,
+) -> Result<Followed, W::Error> {
     for (i, target) in path.iter().enumerate() {
         let last = i + 1 == path.len();
         let start = world.now_secs();
         loop {
-            let robot = world.observe().robot;
+            let obs = world.observe();
+            if stop(&obs) {
+                step(world, Action::stop(), cfg.dt_secs, observer)?;
+                return Ok(Followed::Stopped);
+            }
+            let robot = obs.robot;
             let d = robot.distance(target);
             let done = if last {
                 d <= cfg.pos_tol_m && robot.angle_to(target) <= cfg.yaw_tol_rad
@@ -142,7 +172,7 @@ pub fn follow_path<W: World, O: Observer + ?Sized>(
             }
             if world.now_secs() - start > cfg.timeout_secs {
                 step(world, Action::stop(), cfg.dt_secs, observer)?;
-                return Ok(false);
+                return Ok(Followed::TimedOut);
             }
             // Plain proportional control, also toward intermediate waypoints: the robot slows
             // into every corner of the transit instead of cutting it (a cut corner is where
@@ -152,7 +182,7 @@ pub fn follow_path<W: World, O: Observer + ?Sized>(
         }
     }
     step(world, Action::stop(), cfg.dt_secs, observer)?;
-    Ok(true)
+    Ok(Followed::Reached)
 }
 
 /// Holds the robot still until the object is at rest (see [`RestConfig`]) or the timeout.

@@ -23,7 +23,9 @@ use exp_core::{
 use exp_rrt::{ExpRrtPlanner, Plan, PlanError};
 use serde::{Deserialize, Serialize};
 
-use crate::control::{DriveConfig, Observer, RestConfig, follow_path, settle, step};
+use crate::control::{
+    DriveConfig, Followed, Observer, RestConfig, follow_path, follow_path_guarded, settle, step,
+};
 use crate::error::{Error, Result};
 
 /// Chi-square quantile with 3 degrees of freedom at 99%: a pose from the expected
@@ -64,7 +66,9 @@ pub struct ExecuteConfig {
     /// Fold each executed push's observed outcome into the library's statistics.
     pub learn: bool,
     /// How far the robot reverses after each push, once the object rests, metres (it
-    /// retraces the push, which it just drove through). Default 0.15.
+    /// retraces the push, which it just drove through). Default 0.15; it goes on, up to
+    /// 0.3 m more, until its disc keeps the transit's object clearance, and never farther
+    /// than the way behind is clear. 0 turns backing off off.
     pub backoff_m: f64,
     /// The robot's straight final approach to each push start, metres: its transit ends this
     /// far behind the start pose (when that spot is free). Default 0.25.
@@ -443,14 +447,37 @@ fn push_once<W: World, O: Observer + ?Sized>(
             &cfg.drive
         };
         let before_leg = world.observe().object;
-        let followed = follow_path(world, leg, drive, observer).map_err(Error::world)?;
+        tracing::debug!(
+            leg = i,
+            time_secs = world.observe().time_secs,
+            "transit leg"
+        );
+        // With monitoring, a transit that moves the object stops at once: driving on would
+        // shove it, perhaps into the furniture.
+        let moved = |o: &exp_core::Observation| {
+            cfg.monitor
+                && (o.object.distance(&now.object) > cfg.disturbance_m
+                    || o.object.angle_to(&now.object) > cfg.disturbance_rad)
+        };
+        let followed =
+            follow_path_guarded(world, leg, drive, observer, moved).map_err(Error::world)?;
         tracing::debug!(
             leg = i,
             waypoints = leg.len(),
             moved_m = world.observe().object.distance(&before_leg),
             "transit leg done"
         );
-        if !followed {
+        if followed == Followed::Stopped {
+            tracing::info!(
+                leg = i,
+                moved_m = world.observe().object.distance(&now.object),
+                "the transit moved the object: stopped"
+            );
+            // Re-plan from where the object comes to rest.
+            settle(world, cfg.drive.dt_secs, &cfg.rest, observer).map_err(Error::world)?;
+            return Ok(PushOutcome::Disturbed);
+        }
+        if followed != Followed::Reached {
             tracing::info!(
                 waypoints = leg.len(),
                 "the robot could not follow its transit"
@@ -471,30 +498,34 @@ fn push_once<W: World, O: Observer + ?Sized>(
         );
         return Ok(PushOutcome::Disturbed);
     }
+    tracing::debug!(time_secs = world.observe().time_secs, "pushing");
     for a in sequence.actions() {
         step(world, a, sequence.dt_secs(), observer).map_err(Error::world)?;
     }
+    tracing::debug!(
+        time_secs = world.observe().time_secs,
+        "push commands done, settling"
+    );
     let (after, _settled) =
         settle(world, sequence.dt_secs(), &cfg.rest, observer).map_err(Error::world)?;
-    // After a push the robot stands against the object: back off along the way it came
-    // so that planning and the next transit do not start (and slide) in contact.
-    // Only as far as the way behind the robot is clear: reversing blindly into a wall would
-    // be a collision, and a robot left touching one has no transit to start from.
+    tracing::debug!(time_secs = after.time_secs, "settled");
+    back_off(world, planner, cfg, observer)?;
+    Ok(PushOutcome::Pushed { start, after })
+}
+
+/// After a push the robot stands against the object: it backs off along the way it came
+/// (see [`backoff_distance`]) so that planning and the next transit do not start (and
+/// slide) in contact.
+fn back_off<W: World, O: Observer + ?Sized>(
+    world: &mut W,
+    planner: &ExpRrtPlanner,
+    cfg: &ExecuteConfig,
+    observer: &mut O,
+) -> Result<()> {
     let here = world.observe();
-    let backoff_m = [1.0, 2.0 / 3.0, 1.0 / 3.0]
-        .into_iter()
-        .map(|f| f * cfg.backoff_m)
-        .find(|&d| {
-            let n = (d / 0.02).ceil().max(1.0) as usize;
-            (1..=n).all(|j| {
-                let back = Se2::<Robot, Robot>::new_unchecked(-d * j as f64 / n as f64, 0.0, 0.0);
-                planner
-                    .check_robot_pose(&(here.robot * back), &here.object)
-                    .is_ok()
-            })
-        })
-        .unwrap_or(0.0);
+    let backoff_m = backoff_distance(planner, &here, cfg);
     if backoff_m > 0.0 {
+        tracing::debug!(time_secs = here.time_secs, backoff_m, "backing off");
         let backoff_secs = backoff_m / cfg.drive.max_speed.min(0.25);
         let n = (backoff_secs / cfg.drive.dt_secs).ceil() as usize;
         let v = backoff_m / (n as f64 * cfg.drive.dt_secs);
@@ -513,7 +544,33 @@ fn push_once<W: World, O: Observer + ?Sized>(
         }
         step(world, Action::stop(), cfg.drive.dt_secs, observer).map_err(Error::world)?;
     }
-    Ok(PushOutcome::Pushed { start, after })
+    Ok(())
+}
+
+/// How far the robot backs off after a push: at least `cfg.backoff_m`, and on (up to 0.3 m
+/// more) until its disc has the transit's clearance from the object, so that the next
+/// transit keeps that clearance all the way instead of grazing the object, turning, from
+/// where the push left it; but only as far as the way behind the robot is clear (2 cm
+/// steps): reversing blindly into a wall would be a collision.
+fn backoff_distance(
+    planner: &ExpRrtPlanner,
+    here: &exp_core::Observation,
+    cfg: &ExecuteConfig,
+) -> f64 {
+    if cfg.backoff_m <= 0.0 {
+        return 0.0;
+    }
+    let back = |d: f64| here.robot * Se2::<Robot, Robot>::new_unchecked(-d, 0.0, 0.0);
+    let wanted = (0..=6)
+        .map(|j| cfg.backoff_m + 0.05 * f64::from(j))
+        .find(|&d| planner.robot_clear_of_object(&back(d), &here.object))
+        .unwrap_or(cfg.backoff_m + 0.3);
+    let n = (wanted / 0.02).ceil().max(1.0) as usize;
+    (1..=n)
+        .map(|j| wanted * j as f64 / n as f64)
+        .take_while(|&d| planner.check_robot_pose(&back(d), &here.object).is_ok())
+        .last()
+        .unwrap_or(0.0)
 }
 
 /// What [`push_once`] did.
@@ -865,5 +922,59 @@ mod tests {
         )
         .unwrap();
         assert!(far > 100.0, "{far}");
+    }
+
+    /// After a push the robot backs off until its disc keeps the transit's object clearance,
+    /// and never into a wall behind it.
+    #[test]
+    fn backing_off_clears_the_object_but_stops_short_of_a_wall() {
+        use exp_core::Map;
+        use exp_rrt::ExpRrtConfig;
+        use exp_rrt::synthetic::{KinematicSpec, kinematic_library};
+        let lib = kinematic_library(&KinematicSpec::default());
+        let map = |wall_x: f64| {
+            Map::from_toml_str(&format!(
+                "name = \"t\"\n[bounds]\nmin = [0.0, 0.0]\nmax = [8.0, 6.0]\n\
+                 [[obstacles]]\nkind = \"box\"\ncenter = [{wall_x}, 3.0]\nsize = [0.2, 4.0]\n"
+            ))
+            .unwrap()
+        };
+        let cfg = ExecuteConfig::default();
+        // The robot (a 0.25 m disc) right against the back face of the object (0.66 m square).
+        let object = pose(4.0, 3.0, 0.0);
+        let robot = Se2::<Global, Robot>::new_unchecked(4.0 - 0.33 - 0.25 - 0.005, 3.0, 0.0);
+        let here = exp_core::Observation {
+            time_secs: 0.0,
+            robot,
+            object,
+        };
+        let back = |d: f64| robot * Se2::<Robot, Robot>::new_unchecked(-d, 0.0, 0.0);
+        // Open floor behind: it backs off at least `backoff_m` and until clear.
+        let open = ExpRrtPlanner::new(&lib, &map(7.5), ExpRrtConfig::default()).unwrap();
+        let d = backoff_distance(&open, &here, &cfg);
+        assert!(d >= cfg.backoff_m - 1e-9, "{d}");
+        assert!(open.robot_clear_of_object(&back(d), &object), "{d}");
+        // A short back-off goes on until the disc is clear.
+        let short = ExecuteConfig {
+            backoff_m: 0.02,
+            ..cfg
+        };
+        let d = backoff_distance(&open, &here, &short);
+        assert!(d > 0.02 && d < 0.1, "{d}");
+        assert!(open.robot_clear_of_object(&back(d), &object), "{d}");
+        // A robot right against the object is not clear of it to begin with.
+        assert!(!open.robot_clear_of_object(&robot, &object));
+        // A wall 0.25 m behind the robot's back: it stops short of it, its pose still free.
+        let wall_x = robot.x() - 0.25 - 0.1 - 0.1;
+        let walled = ExpRrtPlanner::new(&lib, &map(wall_x), ExpRrtConfig::default()).unwrap();
+        let d = backoff_distance(&walled, &here, &cfg);
+        assert!(d > 0.0 && d < 0.1 + 1e-9, "{d}");
+        assert!(walled.check_robot_pose(&back(d), &object).is_ok());
+        // 0 turns it off.
+        let off = ExecuteConfig {
+            backoff_m: 0.0,
+            ..cfg
+        };
+        assert_eq!(backoff_distance(&open, &here, &off), 0.0);
     }
 }

@@ -13,7 +13,7 @@ use crate::error::{Error, Result};
 #[derive(Debug, Clone)]
 pub struct RunOptions {
     /// With the variance filter on, relax it so that at least this share of the library's
-    /// experiences stays usable (see [`adaptive_variance_filter`]). Default 0.5; `None`
+    /// experiences stays usable (see [`exp_rrt::VarianceFilter::relaxed_for`]). Default 0.5; `None`
     /// keeps the planner's thresholds as they are.
     pub min_keep_fraction: Option<f64>,
     /// Clearance the planner keeps around the object, metres: it plans with the object's
@@ -120,41 +120,6 @@ impl RunOutcome {
                 _ => None,
             })
             .collect()
-    }
-}
-
-/// The planner's variance filter for this library: the planner's own thresholds, relaxed
-/// to the library's `keep`-quantile of position and heading spread where the thresholds
-/// would leave fewer than that share of the experiences. Objects whose every push spreads
-/// (a 4-caster cart turning unpredictably, a round stool spinning) keep their most reliable
-/// pushes instead of none.
-#[must_use]
-pub fn adaptive_variance_filter(
-    library: &Library,
-    base: exp_rrt::VarianceFilter,
-    keep: f64,
-) -> exp_rrt::VarianceFilter {
-    let quantile = |mut v: Vec<f64>| -> f64 {
-        if v.is_empty() {
-            return 0.0;
-        }
-        v.sort_by(f64::total_cmp);
-        v[((v.len() - 1) as f64 * keep.clamp(0.0, 1.0)).round() as usize]
-    };
-    let gs: Vec<_> = library
-        .experiences
-        .iter()
-        .map(exp_core::Experience::outcome_gaussian)
-        .collect();
-    let pos = quantile(
-        gs.iter()
-            .map(exp_core::PoseGaussian::position_std_max)
-            .collect(),
-    );
-    let theta = quantile(gs.iter().map(exp_core::PoseGaussian::theta_std).collect());
-    exp_rrt::VarianceFilter {
-        max_position_std_m: base.max_position_std_m.max(pos),
-        max_theta_std_rad: base.max_theta_std_rad.max(theta),
     }
 }
 
@@ -401,7 +366,7 @@ pub fn run(
     check_library(spec, library)?;
     let mut planner_cfg = opts.planner;
     if let (Some(base), Some(keep)) = (planner_cfg.variance_filter, opts.min_keep_fraction) {
-        planner_cfg.variance_filter = Some(adaptive_variance_filter(library, base, keep));
+        planner_cfg.variance_filter = Some(base.relaxed_for(library, keep));
     }
     planner_cfg.goal_tolerance_m = opts.execute.goal_tolerance_m;
     planner_cfg.goal_tolerance_rad = opts.execute.goal_tolerance_rad;

@@ -74,7 +74,7 @@ pub mod verify;
 
 pub use error::{Approach, Error, PlanError, PoseProblem, PoseRole, Result, SearchFailure};
 pub use planner::{
-    ExpRrtConfig, ExpRrtPlanner, Plan, PlanReport, PlanStats, PlanStep, PushEdge, SearchTree,
-    VarianceFilter,
+    ExpRrtConfig, ExpRrtPlanner, Plan, PlanReport, PlanStats, PlanStep, PushEdge, PushVerdict,
+    SearchTree, VarianceFilter,
 };
 pub use transit::TransitConfig;

@@ -78,6 +78,32 @@ impl VarianceFilter {
     pub fn accepts<A, B>(&self, g: &PoseGaussian<A, B>) -> bool {
         g.position_std_max() <= self.max_position_std_m && g.theta_std() <= self.max_theta_std_rad
     }
+
+    /// These thresholds, relaxed to the library's `keep`-quantile of position and heading
+    /// spread where they would leave fewer than that share of the experiences (`keep` in
+    /// 0..=1). Objects whose every push spreads (a 4-caster cart turning unpredictably, a
+    /// round stool spinning) keep their most reliable pushes instead of none.
+    #[must_use]
+    pub fn relaxed_for(&self, library: &Library, keep: f64) -> Self {
+        let quantile = |mut v: Vec<f64>| -> f64 {
+            if v.is_empty() {
+                return 0.0;
+            }
+            v.sort_by(f64::total_cmp);
+            v[((v.len() - 1) as f64 * keep.clamp(0.0, 1.0)).round() as usize]
+        };
+        let gs: Vec<_> = library
+            .experiences
+            .iter()
+            .map(exp_core::Experience::outcome_gaussian)
+            .collect();
+        let pos = quantile(gs.iter().map(PoseGaussian::position_std_max).collect());
+        let theta = quantile(gs.iter().map(PoseGaussian::theta_std).collect());
+        Self {
+            max_position_std_m: self.max_position_std_m.max(pos),
+            max_theta_std_rad: self.max_theta_std_rad.max(theta),
+        }
+    }
 }
 
 /// Exp-RRT's settings. [`Default`] gives the paper's values where the paper has one.
@@ -192,15 +218,22 @@ impl ExpRrtConfig {
                 ),
             });
         }
-        if !(self.transit.object_clearance_m.is_finite() && self.transit.object_clearance_m >= 0.0)
-        {
-            return Err(Error::InvalidConfig {
-                field: "transit.object_clearance_m",
-                reason: format!(
-                    "must be a non-negative finite number, got {}",
-                    self.transit.object_clearance_m
-                ),
-            });
+        for (field, v) in [
+            (
+                "transit.object_clearance_m",
+                self.transit.object_clearance_m,
+            ),
+            (
+                "transit.obstacle_clearance_m",
+                self.transit.obstacle_clearance_m,
+            ),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::InvalidConfig {
+                    field,
+                    reason: format!("must be a non-negative finite number, got {v}"),
+                });
+            }
         }
         for (field, p) in [
             ("goal_bias", self.goal_bias),
@@ -324,6 +357,22 @@ struct Primitive {
     robot_sweep: Vec<Isometry2<f64>>,
     /// `[min x, max x, min y, max y]` covering every footprint the check places.
     local_box: [f64; 4],
+}
+
+/// The outcome of one push's collision checks (see [`ExpRrtPlanner::explain_push`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PushVerdict {
+    /// Every check passed.
+    Free,
+    /// The object at the final mean pose collides.
+    MeanCollides,
+    /// The object at this sigma point (1-6; 0 is the mean) collides.
+    SigmaPointCollides(usize),
+    /// The object's swept footprint collides at this sample along the push (or, from a
+    /// start in contact, cuts deeper than the start).
+    ObjectSweepCollides(usize),
+    /// The robot's swept footprint collides at this sample along the push.
+    RobotSweepCollides(usize),
 }
 
 /// The edge of the Exp-RRT tree: which experience, where it leaves the robot, and the
@@ -514,6 +563,51 @@ impl ExpRrtPlanner {
         Some(self.push_free(i, &object_start.retag(), depth, &mut counters))
     }
 
+    /// Why pushing with `experience` from `object_start` is or is not collision-free: the
+    /// first of the planner's checks that fails, in the order it runs them (final mean,
+    /// sigma points, the object's sweep, the robot's sweep). `None` if the planner does not
+    /// use that experience. For diagnosing a start from which "the tree cannot grow".
+    #[must_use]
+    pub fn explain_push(
+        &self,
+        experience: u32,
+        object_start: &Se2<Global, Object>,
+    ) -> Option<PushVerdict> {
+        let i = self.primitives.iter().position(|p| p.id == experience)?;
+        let mut counters = Counters::default();
+        let depth = self.start_contact(object_start);
+        Some(self.push_verdict(i, &object_start.retag(), depth, &mut counters))
+    }
+
+    /// Whether a robot at `robot` may start a transit without first moving straight away
+    /// from the object: its bounding disc keeps the transit's object clearance
+    /// ([`TransitConfig::object_clearance_m`]) from the object at `object`. Execution backs
+    /// the robot off after a push until this holds, where the way behind is clear.
+    #[must_use]
+    pub fn robot_clear_of_object(
+        &self,
+        robot: &Se2<Global, Robot>,
+        object: &Se2<Global, Object>,
+    ) -> bool {
+        let clearance = self.config.transit.object_clearance_m.max(0.0);
+        let p = robot.position();
+        crate::collision::segment_signed_depth(
+            &p,
+            &p,
+            self.robot.radius,
+            self.object.shape.as_ref(),
+            object.isometry(),
+            clearance + 0.01,
+        ) <= -clearance + 1e-9
+    }
+
+    /// The penetration depth of the object footprint at `pose` into the obstacles and
+    /// bounds, metres (0 when clear).
+    #[must_use]
+    pub fn object_penetration(&self, pose: &Se2<Global, Object>) -> f64 {
+        self.checker.penetration(&self.object, pose.isometry())
+    }
+
     /// A collision-free robot transit from `from` to `to` with the object resting at
     /// `object` (straight segments between the returned poses, `from` first, `to` last),
     /// or `None` if none was found within the transit node budget. Execution uses it to
@@ -558,9 +652,14 @@ impl ExpRrtPlanner {
         poses
     }
 
-    /// Whether the robot's bounding disc at `p` touches an obstacle or leaves the bounds.
+    /// Whether the robot's bounding disc at `p`, grown by the transit's obstacle clearance,
+    /// touches an obstacle or leaves the bounds.
     fn disc_hits_map(&self, p: &Point2<f64>) -> bool {
-        self.checker.segment_collides(p, p, self.robot.radius)
+        self.checker.segment_collides(
+            p,
+            p,
+            self.robot.radius + self.config.transit.obstacle_clearance_m.max(0.0),
+        )
     }
 
     /// Where the robot standing at `pose` (its footprint clear, its bounding disc not) can
@@ -620,7 +719,8 @@ impl ExpRrtPlanner {
             self.config.transit.object_clearance_m,
             &a,
             &b,
-        );
+        )
+        .with_obstacle_clearance(self.config.transit.obstacle_clearance_m);
         let escape = |pose: &Se2<Global, Robot>| {
             let p = pose.position();
             if self.disc_hits_map(&p) {
@@ -833,6 +933,17 @@ impl ExpRrtPlanner {
         start_depth: Option<f64>,
         c: &mut Counters,
     ) -> bool {
+        self.push_verdict(i, g_s, start_depth, c) == PushVerdict::Free
+    }
+
+    /// [`ExpRrtPlanner::push_free`] with the first check that failed.
+    fn push_verdict(
+        &self,
+        i: usize,
+        g_s: &Se2<Global, Stationary>,
+        start_depth: Option<f64>,
+        c: &mut Counters,
+    ) -> PushVerdict {
         c.full_checks += 1;
         let prim = &self.primitives[i];
         let iso = g_s.isometry();
@@ -851,7 +962,7 @@ impl ExpRrtPlanner {
         }
         if self.checker.region_clear(&Aabb::new(lo, hi)) {
             c.broad_phase_clear += 1;
-            return true;
+            return PushVerdict::Free;
         }
         // Whether `shape` at `at` collides or, with `allowed`, cuts deeper than that.
         let mut hits = |shape: &PlacedShape, at: &Isometry2<f64>, allowed: Option<f64>| {
@@ -864,28 +975,31 @@ impl ExpRrtPlanner {
         // The final mean first: the likeliest to collide of all the placements.
         let mean = *g_s * prim.mean;
         if hits(&self.object, mean.isometry(), None) {
-            return false;
+            return PushVerdict::MeanCollides;
         }
         if self.config.check_sigma_points {
             let expected = prim.outcome.transformed(g_s);
-            for sp in &expected.sigma_points(self.config.sigma)[1..] {
+            for (k, sp) in expected.sigma_points(self.config.sigma)[1..]
+                .iter()
+                .enumerate()
+            {
                 if hits(&self.object, sp.pose.isometry(), None) {
-                    return false;
+                    return PushVerdict::SigmaPointCollides(k + 1);
                 }
             }
         }
         let sweep_allowed = start_depth.map(|d0| d0 + 1e-4);
-        for local in &prim.object_sweep {
+        for (k, local) in prim.object_sweep.iter().enumerate() {
             if hits(&self.object, &(iso * local), sweep_allowed) {
-                return false;
+                return PushVerdict::ObjectSweepCollides(k);
             }
         }
-        for local in &prim.robot_sweep {
+        for (k, local) in prim.robot_sweep.iter().enumerate() {
             if hits(&self.robot, &(iso * local), None) {
-                return false;
+                return PushVerdict::RobotSweepCollides(k);
             }
         }
-        true
+        PushVerdict::Free
     }
 
     /// The penetration depth of the object at `pose` when it is inside the bounds and

@@ -82,6 +82,13 @@ pub struct TransitConfig {
     /// has to re-plan for). Where a transit starts or ends closer, it may come as close as
     /// its nearer end along the way, no closer.
     pub object_clearance_m: f64,
+    /// The distance the robot's disc keeps from the map's obstacles and bounds along a
+    /// transit, metres (default 0.03): the robot tracks its path to within a few
+    /// centimetres, and a transit planned to graze a table clips it. A robot standing closer
+    /// than that (after a push next to the furniture) first moves straight, without
+    /// turning, to where its disc has the clearance; a push start that close is approached
+    /// the same way.
+    pub obstacle_clearance_m: f64,
 }
 
 impl Default for TransitConfig {
@@ -94,6 +101,7 @@ impl Default for TransitConfig {
             range_m: 3.0,
             contact_tolerance_m: 0.02,
             object_clearance_m: 0.05,
+            obstacle_clearance_m: 0.03,
         }
     }
 }
@@ -128,6 +136,8 @@ impl std::fmt::Debug for ObjectObstacle<'_> {
 pub struct DiscSpace<'a> {
     checker: &'a MapChecker,
     radius: f64,
+    /// The radius checked against the map: `radius` plus the obstacle clearance.
+    map_radius: f64,
     object: Option<ObjectObstacle<'a>>,
 }
 
@@ -138,8 +148,17 @@ impl<'a> DiscSpace<'a> {
         Self {
             checker,
             radius,
+            map_radius: radius,
             object,
         }
+    }
+
+    /// This space with the disc keeping `clearance_m` from the map's obstacles and bounds
+    /// (not from the object, which has its own clearance).
+    #[must_use]
+    pub fn with_obstacle_clearance(mut self, clearance_m: f64) -> Self {
+        self.map_radius = self.radius + clearance_m.max(0.0);
+        self
     }
 
     /// The space for a transit from `from` to `to` around the object at `object_iso`: the
@@ -192,7 +211,7 @@ impl<'a> DiscSpace<'a> {
     /// Whether the disc can move straight from `a` to `b`.
     #[must_use]
     pub fn segment_free(&self, a: &Point2<f64>, b: &Point2<f64>) -> bool {
-        !self.checker.segment_collides(a, b, self.radius) && self.object_segment_free(a, b)
+        !self.checker.segment_collides(a, b, self.map_radius) && self.object_segment_free(a, b)
     }
 
     /// Whether the disc can move straight from `a` to `b` as far as the object is

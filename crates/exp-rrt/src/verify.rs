@@ -25,6 +25,9 @@ pub struct VerifyConfig {
     /// The clearance transits keep from the object, metres (see
     /// [`crate::transit::TransitConfig::object_clearance_m`]).
     pub object_clearance_m: f64,
+    /// The clearance transits keep from the map's obstacles, metres (see
+    /// [`crate::transit::TransitConfig::obstacle_clearance_m`]).
+    pub obstacle_clearance_m: f64,
     /// Goal tolerances: metres and radians.
     pub goal_tolerance: (f64, f64),
 }
@@ -36,6 +39,7 @@ impl From<&ExpRrtConfig> for VerifyConfig {
             sigma: c.sigma,
             check_sigma_points: c.check_sigma_points,
             object_clearance_m: c.transit.object_clearance_m,
+            obstacle_clearance_m: c.transit.obstacle_clearance_m,
             goal_tolerance: (c.goal_tolerance_m, c.goal_tolerance_rad),
         }
     }
@@ -258,10 +262,11 @@ pub fn check_step(
             &pts[0],
             &pts[pts.len() - 1],
         );
-        let disc = SharedShape::ball(r_robot);
-        // A robot whose disc overlaps an obstacle at an end escapes (or approaches) along
-        // the first (last) segment without turning: that segment is checked with its own
-        // footprint at the end's heading.
+        // Against the map the disc keeps the obstacle clearance.
+        let disc = SharedShape::ball(r_robot + config.obstacle_clearance_m.max(0.0));
+        // A robot whose (grown) disc overlaps an obstacle at an end escapes (or approaches)
+        // along the first (last) segment without turning: that segment is checked with its
+        // own footprint at the end's heading.
         let last_segment = pts.len().saturating_sub(2);
         let hold = |s: usize| -> Option<f64> {
             let hits =

@@ -1,5 +1,6 @@
 //! exp-behave integration tests, over a small deterministic toy world.
 #![allow(clippy::unwrap_used, missing_docs)]
 
+mod control;
 mod explore;
 mod toy;

@@ -542,3 +542,79 @@ fn a_square_robot_whose_disc_overlaps_a_corner_escapes_straight() {
             .is_none()
     );
 }
+
+/// `explain_push` names the first failing check, and agrees with `check_push` everywhere.
+#[test]
+fn explain_push_names_the_failing_check_and_agrees_with_check_push() {
+    use exp_rrt::PushVerdict;
+    let map = small_map();
+    let lib = library();
+    let planner = ExpRrtPlanner::new(&lib, &map, ExpRrtConfig::default()).unwrap();
+    assert_eq!(
+        planner.explain_push(0, &pose(1.5, 3.0, 0.0)),
+        Some(PushVerdict::Free)
+    );
+    assert_eq!(planner.explain_push(9999, &pose(1.5, 3.0, 0.0)), None);
+    // Facing the wall (x = 3.85) from just short of it: the straight push ends inside it.
+    assert_eq!(
+        planner.explain_push(0, &pose(3.3, 1.0, 0.0)),
+        Some(PushVerdict::MeanCollides)
+    );
+    // Backed up to the wall (the robot would stand in it): the robot's sweep fails first.
+    let backed = pose(4.15 + 0.45, 1.0, 0.0);
+    assert!(planner.check_object_pose(&backed).is_ok());
+    assert!(matches!(
+        planner.explain_push(0, &backed),
+        Some(PushVerdict::RobotSweepCollides(_))
+    ));
+    let mut seen_fail = 0;
+    for id in planner.usable_experiences() {
+        for k in 0..40 {
+            let p = pose(
+                0.5 + 0.18 * f64::from(k),
+                0.6 + 0.12 * f64::from(k),
+                0.4 * f64::from(k),
+            );
+            let verdict = planner.explain_push(id, &p).unwrap();
+            assert_eq!(
+                verdict == PushVerdict::Free,
+                planner.check_push(id, &p).unwrap(),
+                "experience {id} at {p:?}: {verdict:?}"
+            );
+            seen_fail += usize::from(verdict != PushVerdict::Free);
+        }
+    }
+    assert!(seen_fail > 0);
+    assert_eq!(planner.object_penetration(&pose(1.5, 3.0, 0.0)), 0.0);
+    assert!(planner.object_penetration(&pose(4.0, 1.0, 0.0)) > 0.1);
+}
+
+/// A library whose every experience spreads more than the thresholds keeps its `keep`
+/// share of most reliable pushes under the relaxed filter; a tight library is untouched.
+#[test]
+fn the_relaxed_variance_filter_keeps_the_asked_share() {
+    let mut lib = library();
+    let n = lib.experiences.len();
+    for (k, e) in lib.experiences.iter_mut().enumerate() {
+        let mean = e.sequence.final_object_in_stationary().to_vector();
+        let s = 0.2 + 0.01 * k as f64;
+        e.outcome = Welford::from_parts(10, mean, Matrix3::identity() * s * s * 9.0).unwrap();
+    }
+    let base = VarianceFilter::default();
+    assert!(
+        lib.experiences
+            .iter()
+            .all(|e| !base.accepts(&e.outcome_gaussian()))
+    );
+    for keep in [0.25, 0.5, 0.9] {
+        let relaxed = base.relaxed_for(&lib, keep);
+        let kept = lib
+            .experiences
+            .iter()
+            .filter(|e| relaxed.accepts(&e.outcome_gaussian()))
+            .count();
+        let want = ((n - 1) as f64 * keep).round() as usize + 1;
+        assert_eq!(kept, want, "keep {keep}");
+    }
+    assert_eq!(base.relaxed_for(&library(), 0.5), base);
+}

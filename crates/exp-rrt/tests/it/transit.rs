@@ -155,3 +155,51 @@ fn a_segment_grazing_the_object_is_refused_with_a_clearance() {
     );
     assert!(path.is_some_and(|p| p.len() >= 3));
 }
+
+/// Transits keep the obstacle clearance from the map: a robot (a 0.25 m disc) asked to
+/// travel along a wall it stands 1 cm from first steps straight away from it, and no
+/// point of the path comes closer than the clearance after that first step.
+#[test]
+fn transits_keep_the_obstacle_clearance_and_escape_a_wall_straight() {
+    use exp_rrt::{ExpRrtConfig, ExpRrtPlanner};
+    let map = small_map();
+    let lib = crate::common::library();
+    let cfg = ExpRrtConfig::default();
+    let clearance = cfg.transit.obstacle_clearance_m;
+    assert!(clearance > 0.0);
+    let planner = ExpRrtPlanner::new(&lib, &map, cfg).unwrap();
+    let checker = MapChecker::new(&map);
+    // The wall's left face is at x = 3.85; the object is far away.
+    let object = Se2::<Global, exp_core::Object>::new(1.0, 5.0, 0.0).unwrap();
+    let x = 3.85 - 0.25 - 0.01;
+    let from = Se2::<Global, Robot>::new(x, 0.8, 0.0).unwrap();
+    let to = Se2::<Global, Robot>::new(x, 3.2, 1.0).unwrap();
+    let path = planner
+        .plan_transit(&from, &to, &object, &mut rng_from_seed(3))
+        .unwrap();
+    assert!(path.len() >= 4, "escape, travel, approach: {path:?}");
+    // The escape and the approach hold the end's heading.
+    assert_eq!(path[1].theta(), from.theta());
+    assert_eq!(path[path.len() - 2].theta(), to.theta());
+    let grown = 0.25 + clearance - 1e-6;
+    for w in path[1..path.len() - 1].windows(2) {
+        let (a, b) = (w[0].position(), w[1].position());
+        assert!(
+            !checker.segment_collides(&a, &b, grown),
+            "segment {a:?}-{b:?} comes within {clearance} m of the wall"
+        );
+    }
+    // Without the clearance the straight segment along the wall is taken as it is.
+    let bare = ExpRrtConfig {
+        transit: TransitConfig {
+            obstacle_clearance_m: 0.0,
+            ..TransitConfig::default()
+        },
+        ..ExpRrtConfig::default()
+    };
+    let planner = ExpRrtPlanner::new(&lib, &map, bare).unwrap();
+    let path = planner
+        .plan_transit(&from, &to, &object, &mut rng_from_seed(3))
+        .unwrap();
+    assert_eq!(path.len(), 2);
+}
