@@ -10,7 +10,8 @@
 //! from where it really started, so that small deviations, which add up along a plan, do
 //! not count as a push gone wrong.) If either fails, or the next transit is blocked, or the
 //! next push replayed from where the object really is would not be collision-free, re-plan
-//! from the observed pose. Stop at success (the paper's criterion: within
+//! from the observed pose. A transit that moves the object is stopped at once, and the
+//! object re-planned for where it comes to rest. Stop at success (the paper's criterion: within
 //! 0.2 m and pi/9 rad of the goal), or after a bounded number of re-plans or pushes.
 
 use std::time::Instant;
@@ -78,7 +79,9 @@ pub struct ExecuteConfig {
     /// to the object and sets a free-rolling cart moving before the push has begun.
     pub approach_speed: f64,
     /// The object counts as disturbed by a transit when it moved more than this, metres.
-    /// Default 0.03.
+    /// Default 0.03. With monitoring on, a transit stops as soon as the object has been
+    /// that far (or [`ExecuteConfig::disturbance_rad`]) from where it rested for three
+    /// control ticks in a row; on a real robot set it well above the observation noise.
     pub disturbance_m: f64,
     /// ... or turned more than this, radians. Default 3 deg.
     pub disturbance_rad: f64,
@@ -336,21 +339,25 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                 }
                 continue 'replan;
             }
-            let (start, after) = match push_once(world, planner, &sequence, cfg, rng, observer)? {
-                PushOutcome::Pushed { start, after } => (start, after),
-                other => {
-                    let reason = if matches!(other, PushOutcome::Disturbed) {
-                        ReplanReason::Disturbed
-                    } else {
-                        transit_required = k == 0 && !with_transit;
-                        ReplanReason::TransitBlocked
-                    };
-                    if !note_replan(&mut report, reason, &world.observe(), cfg) {
-                        break 'replan;
+            // The last planner has the bare footprint: backing off is measured against the
+            // real object, not a padded planner's grown one.
+            let bare = planners.last().copied().unwrap_or(planner);
+            let (start, after) =
+                match push_once(world, planner, bare, &sequence, cfg, rng, observer)? {
+                    PushOutcome::Pushed { start, after } => (start, after),
+                    other => {
+                        let reason = if matches!(other, PushOutcome::Disturbed) {
+                            ReplanReason::Disturbed
+                        } else {
+                            transit_required = k == 0 && !with_transit;
+                            ReplanReason::TransitBlocked
+                        };
+                        if !note_replan(&mut report, reason, &world.observe(), cfg) {
+                            break 'replan;
+                        }
+                        continue 'replan;
                     }
-                    continue 'replan;
-                }
-            };
+                };
             report.pushes += 1;
             transit_required = false;
 
@@ -405,6 +412,7 @@ pub fn execute<W: World, O: Observer + ?Sized>(
 fn push_once<W: World, O: Observer + ?Sized>(
     world: &mut W,
     planner: &ExpRrtPlanner,
+    bare: &ExpRrtPlanner,
     sequence: &exp_core::Sequence,
     cfg: &ExecuteConfig,
     rng: &mut DetRng,
@@ -454,10 +462,14 @@ fn push_once<W: World, O: Observer + ?Sized>(
         );
         // With monitoring, a transit that moves the object stops at once: driving on would
         // shove it, perhaps into the furniture.
+        // Three ticks in a row beyond the bound, so that one noisy observation does not
+        // stop it.
+        let mut beyond = 0_u32;
         let moved = |o: &exp_core::Observation| {
-            cfg.monitor
-                && (o.object.distance(&now.object) > cfg.disturbance_m
-                    || o.object.angle_to(&now.object) > cfg.disturbance_rad)
+            let off = o.object.distance(&now.object) > cfg.disturbance_m
+                || o.object.angle_to(&now.object) > cfg.disturbance_rad;
+            beyond = if off { beyond + 1 } else { 0 };
+            cfg.monitor && beyond >= 3
         };
         let followed =
             follow_path_guarded(world, leg, drive, observer, moved).map_err(Error::world)?;
@@ -509,7 +521,7 @@ fn push_once<W: World, O: Observer + ?Sized>(
     let (after, _settled) =
         settle(world, sequence.dt_secs(), &cfg.rest, observer).map_err(Error::world)?;
     tracing::debug!(time_secs = after.time_secs, "settled");
-    back_off(world, planner, cfg, observer)?;
+    back_off(world, bare, cfg, observer)?;
     Ok(PushOutcome::Pushed { start, after })
 }
 
@@ -557,7 +569,7 @@ fn backoff_distance(
     here: &exp_core::Observation,
     cfg: &ExecuteConfig,
 ) -> f64 {
-    if cfg.backoff_m <= 0.0 {
+    if !(cfg.backoff_m.is_finite() && cfg.backoff_m > 0.0) {
         return 0.0;
     }
     let back = |d: f64| here.robot * Se2::<Robot, Robot>::new_unchecked(-d, 0.0, 0.0);
@@ -964,7 +976,8 @@ mod tests {
         assert!(open.robot_clear_of_object(&back(d), &object), "{d}");
         // A robot right against the object is not clear of it to begin with.
         assert!(!open.robot_clear_of_object(&robot, &object));
-        // A wall 0.25 m behind the robot's back: it stops short of it, its pose still free.
+        // A wall whose face is 0.1 m behind the robot's back (0.35 m behind its centre): it
+        // stops short of it, its pose still free.
         let wall_x = robot.x() - 0.25 - 0.1 - 0.1;
         let walled = ExpRrtPlanner::new(&lib, &map(wall_x), ExpRrtConfig::default()).unwrap();
         let d = backoff_distance(&walled, &here, &cfg);

@@ -12,8 +12,8 @@ use crate::error::{Error, Result};
 /// Everything a run needs besides the object, library, map, start and goal.
 #[derive(Debug, Clone)]
 pub struct RunOptions {
-    /// With the variance filter on, relax it so that at least this share of the library's
-    /// experiences stays usable (see [`exp_rrt::VarianceFilter::relaxed_for`]). Default 0.5; `None`
+    /// With the variance filter on, relax each of its thresholds so that at least this
+    /// share of the library's experiences passes it (both together may pass fewer) (see [`exp_rrt::VarianceFilter::relaxed_for`]). Default 0.5; `None`
     /// keeps the planner's thresholds as they are.
     pub min_keep_fraction: Option<f64>,
     /// Clearance the planner keeps around the object, metres: it plans with the object's

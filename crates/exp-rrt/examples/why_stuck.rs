@@ -19,7 +19,9 @@ use exp_rrt::{ExpRrtConfig, ExpRrtPlanner, PushVerdict};
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let [lib, map, pose, ..] = args.as_slice() else {
-        return Err("usage: LIBRARY.mcap MAP.toml x,y,yaw [--all]".into());
+        return Err(
+            "usage: LIBRARY.mcap MAP.toml x,y,yaw [--all] [--keep=F] [--clearance=M]".into(),
+        );
     };
     let v: Vec<f64> = pose.split(',').map(str::parse).collect::<Result<_, _>>()?;
     let [x, y, yaw] = v.as_slice() else {

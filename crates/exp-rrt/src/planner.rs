@@ -79,9 +79,10 @@ impl VarianceFilter {
         g.position_std_max() <= self.max_position_std_m && g.theta_std() <= self.max_theta_std_rad
     }
 
-    /// These thresholds, relaxed to the library's `keep`-quantile of position and heading
-    /// spread where they would leave fewer than that share of the experiences (`keep` in
-    /// 0..=1). Objects whose every push spreads (a 4-caster cart turning unpredictably, a
+    /// These thresholds, each relaxed to the library's `keep`-quantile of its spread
+    /// (position, heading) where it is stricter than that (`keep` in 0..=1). Each threshold
+    /// alone then passes at least that share of the experiences; both together may pass
+    /// fewer where the two spreads are unrelated. Objects whose every push spreads (a 4-caster cart turning unpredictably, a
     /// round stool spinning) keep their most reliable pushes instead of none.
     #[must_use]
     pub fn relaxed_for(&self, library: &Library, keep: f64) -> Self {
@@ -579,10 +580,11 @@ impl ExpRrtPlanner {
         Some(self.push_verdict(i, &object_start.retag(), depth, &mut counters))
     }
 
-    /// Whether a robot at `robot` may start a transit without first moving straight away
-    /// from the object: its bounding disc keeps the transit's object clearance
-    /// ([`TransitConfig::object_clearance_m`]) from the object at `object`. Execution backs
-    /// the robot off after a push until this holds, where the way behind is clear.
+    /// Whether the robot's bounding disc at `robot` keeps the transit's object clearance
+    /// ([`TransitConfig::object_clearance_m`]) from the object at `object`. A transit from
+    /// a closer start may come as close as its start all the way (the nearer-end rule of
+    /// [`DiscSpace::for_transit`]), so execution backs the robot off after a push until this
+    /// holds, where the way behind is clear.
     #[must_use]
     pub fn robot_clear_of_object(
         &self,
@@ -662,7 +664,8 @@ impl ExpRrtPlanner {
         )
     }
 
-    /// Where the robot standing at `pose` (its footprint clear, its bounding disc not) can
+    /// Where the robot standing at `pose` (its footprint clear, its bounding disc grown by
+    /// the obstacle clearance not) can
     /// move straight, without turning, to a spot where the disc is clear: the nearest of 16
     /// directions at 5-40 cm, checked with the robot's own footprint every 2 cm.
     fn disc_escape(
@@ -695,10 +698,11 @@ impl ExpRrtPlanner {
         None
     }
 
-    /// The transit's points. The transit planner models the robot by its bounding disc; a
-    /// robot whose own footprint stands clear but whose disc overlaps an obstacle (a square
-    /// robot backed into a corner) first escapes straight, without turning, to where the
-    /// disc is clear ([`ExpRrtPlanner::disc_escape`]); a push start like that is approached
+    /// The transit's points. The transit planner models the robot by its bounding disc,
+    /// grown by [`TransitConfig::obstacle_clearance_m`] against the map; a robot whose own
+    /// footprint stands clear but whose grown disc overlaps an obstacle (a square robot
+    /// backed into a corner, or parked next to a table) first escapes straight, without
+    /// turning, to where the grown disc is clear ([`ExpRrtPlanner::disc_escape`]); a push start like that is approached
     /// the same way, in reverse.
     fn transit_points(
         &self,

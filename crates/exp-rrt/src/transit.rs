@@ -8,7 +8,11 @@
 //! keeps [`TransitConfig::object_clearance_m`] from the object (the robot's tracking error
 //! must not bump it), except that a transit may start and end closer, in contact even (the
 //! robot has just pushed the object and will push it next): it never comes closer to the
-//! object than its nearer end does (see [`DiscSpace::for_transit`]).
+//! object than its nearer end does (see [`DiscSpace::for_transit`]). Against the map the
+//! disc may keep a clearance too ([`DiscSpace::with_obstacle_clearance`]);
+//! [`crate::ExpRrtPlanner`] applies [`TransitConfig::obstacle_clearance_m`] that way, and
+//! moves a robot that starts closer than that straight out first. A [`DiscSpace`] built
+//! by hand has the clearances it is given: [`plan_disc_path`] only searches it.
 //!
 //! ```
 //! use exp_core::na::Point2;
@@ -29,7 +33,7 @@
 //! size = [0.2, 8.0]
 //! "#)?;
 //! let checker = MapChecker::new(&map);
-//! let space = DiscSpace::new(&checker, 0.25, None);
+//! let space = DiscSpace::new(&checker, 0.25, None).with_obstacle_clearance(0.03);
 //! let (a, b) = (Point2::new(2.0, 2.0), Point2::new(8.0, 2.0));
 //! let path = plan_disc_path(&space, a, b, &TransitConfig::default(), &mut rng_from_seed(3))
 //!     .expect("around the top of the wall");
