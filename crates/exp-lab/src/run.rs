@@ -32,7 +32,10 @@ pub struct RunOptions {
     /// The planner. Default: the paper's settings but at most 12,000 nodes per plan
     /// (not 33,750): execution re-plans from wherever the object is, often a dozen times
     /// per run, and measured on the benchmark the searches that need more nodes than that
-    /// were mostly the ones that fail anyway, and took 80% of the planning time.
+    /// were mostly the ones that fail anyway, and took 80% of the planning time. And the 7
+    /// sigma points at 3 standard deviations (`kappa = 6`, not the unscented transform's
+    /// usual sqrt(3)): measured on the 240-pair benchmark side by side, that halved the
+    /// collisions (129 -> 67) for 3 points of success (59.2% -> 56.2%).
     pub planner: ExpRrtConfig,
     /// Execution and monitoring.
     pub execute: ExecuteConfig,
@@ -50,6 +53,7 @@ impl Default for RunOptions {
             sim: SimConfig::default(),
             planner: ExpRrtConfig {
                 max_nodes: 12_000,
+                sigma: exp_core::SigmaParams { kappa: 6.0 },
                 ..ExpRrtConfig::default()
             },
             execute: ExecuteConfig::default(),
