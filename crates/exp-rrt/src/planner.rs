@@ -558,10 +558,8 @@ impl ExpRrtPlanner {
     /// experience. Execution uses it to re-check the rest of a plan.
     #[must_use]
     pub fn check_push(&self, experience: u32, object_start: &Se2<Global, Object>) -> Option<bool> {
-        let i = self.primitives.iter().position(|p| p.id == experience)?;
-        let mut counters = Counters::default();
-        let depth = self.start_contact(object_start);
-        Some(self.push_free(i, &object_start.retag(), depth, &mut counters))
+        self.explain_push(experience, object_start)
+            .map(|v| v == PushVerdict::Free)
     }
 
     /// Why pushing with `experience` from `object_start` is or is not collision-free: the
