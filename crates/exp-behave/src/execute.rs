@@ -1,8 +1,11 @@
 //! Executing an Exp-RRT plan with monitoring and re-planning (paper, section 3), and
 //! learning while working (the paper's future work).
 //!
-//! For each step: travel to the push start (a transit planned around the object where it
-//! actually is), replay the experience's commands open loop, let the object settle, observe.
+//! For each step: choose the push (the planned one where the object is on its plan; with
+//! plan tracking, a few centimetres off it, the collision-free experience that lands
+//! nearest the plan's next pose, see [`ExecuteConfig::track`]), travel to its start (a
+//! transit planned around the object where it actually is), replay the experience's
+//! commands open loop, let the object settle, observe.
 //! Two tests follow every push. The push itself: is the observed pose inside the push's
 //! learned outcome distribution, placed where the object really started (squared Mahalanobis
 //! distance within a chi-square bound with 3 degrees of freedom)? And the plan: has the
@@ -88,6 +91,37 @@ pub struct ExecuteConfig {
     /// Monitor each push (outcome test and safety re-check before pushing). Off, the first
     /// plan is executed blind, as an ablation.
     pub monitor: bool,
+    /// Track the plan (with monitoring on; default on): before each push, choose from where
+    /// the object really is the collision-free experience whose mean outcome lands nearest
+    /// the plan's next pose, instead of replaying the planned push from a pose the object
+    /// is not at. On the plan that is the planned push; a few centimetres off it, a push
+    /// that steers back, so that small deviations do not add up to a drift and the planned
+    /// push being unsafe from the real pose does not call for a re-plan while another push
+    /// is safe. Off: the paper's execution (replay the plan's pushes, re-plan when one is
+    /// unsafe from the real pose). Every push is still tested against its own learned
+    /// outcome distribution, and a stray still re-plans.
+    #[serde(default = "default_true")]
+    pub track: bool,
+    /// With tracking, pushes made toward the goal pose itself once the plan is used up
+    /// short of the goal region, before re-planning. Default 2.
+    #[serde(default = "default_homing")]
+    pub homing_pushes: usize,
+    /// With tracking, how many of the best pushes are tried, in order, when no transit
+    /// reaches the first one's start. Default 3.
+    #[serde(default = "default_alternatives")]
+    pub push_alternatives: usize,
+}
+
+fn default_alternatives() -> usize {
+    3
+}
+
+fn default_true() -> bool {
+    true
+}
+
+fn default_homing() -> usize {
+    2
 }
 
 impl Default for ExecuteConfig {
@@ -110,6 +144,9 @@ impl Default for ExecuteConfig {
             approach_speed: 0.1,
             disturbance_m: 0.03,
             disturbance_rad: 3f64.to_radians(),
+            track: true,
+            homing_pushes: 2,
+            push_alternatives: 3,
         }
     }
 }
@@ -216,6 +253,10 @@ pub struct ExecutionReport {
     pub replans: usize,
     /// Pushes carried out.
     pub pushes: usize,
+    /// Of those, pushes chosen by plan tracking instead of the plan's own
+    /// ([`ExecuteConfig::track`]).
+    #[serde(default)]
+    pub tracking_pushes: usize,
     /// The object's final observed pose.
     pub final_object: [f64; 3],
     /// Distance of the final pose to the goal, metres.
@@ -239,6 +280,7 @@ impl ExecutionReport {
             success: false,
             replans: 0,
             pushes: 0,
+            tracking_pushes: 0,
             final_object: [0.0; 3],
             final_dist_m: f64::INFINITY,
             final_yaw_rad: f64::INFINITY,
@@ -313,28 +355,53 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             break;
         };
 
-        for (k, planned_step) in plan.steps.iter().enumerate() {
+        // The plan's object poses: where each step starts, then where the last one ends.
+        let nodes: Vec<Se2<Global, Object>> = plan
+            .steps
+            .first()
+            .map(|s| s.object_start)
+            .into_iter()
+            .chain(plan.steps.iter().map(|s| s.expected.mean()))
+            .collect();
+        let tracking = cfg.monitor && cfg.track;
+        // The next step of the plan, and the pushes made toward the goal past its end.
+        let mut k = 0;
+        let mut homing = 0;
+        loop {
             if report.pushes >= cfg.max_pushes {
                 report.failure = Some(Failure::PushLimit {
                     limit: cfg.max_pushes,
                 });
                 break 'replan;
             }
-            let Some(experience) = library.get(planned_step.experience) else {
-                return Err(Error::Config {
-                    reason: format!(
-                        "the plan uses experience {} which the library lacks",
-                        planned_step.experience
-                    ),
-                });
-            };
-            let sequence = experience.sequence.clone();
-            // The plan checked this push from the planned pose; the object is where it is.
             let here = world.observe();
-            if cfg.monitor
-                && planner.check_push(planned_step.experience, &here.object) != Some(true)
-            {
-                if !note_replan(&mut report, ReplanReason::PushUnsafe, &here, cfg) {
+            if tracking {
+                k = along_plan(&nodes, k, &here.object, cfg);
+            }
+            // The pose this push aims for, and the plan's push for it.
+            let (planned, target) = if let Some(s) = plan.steps.get(k) {
+                (Some(s.experience), s.expected.mean())
+            } else if tracking && homing < cfg.homing_pushes {
+                homing += 1;
+                (None, goal)
+            } else {
+                break;
+            };
+            // The plan checked its push from the planned pose; the object is where it is.
+            let candidates = choose_pushes(planner, planned, &here.object, &target, cfg);
+            if candidates.is_empty() {
+                // With tracking, no safe push lands near the plan's next pose: off the plan
+                // (drifted) or hemmed in where it is.
+                let off = tracking
+                    && nodes
+                        .get(k)
+                        .is_some_and(|n| drift_cost(cfg, &here.object, n) > 1.0);
+                let reason = if off {
+                    ReplanReason::Drifted
+                } else {
+                    ReplanReason::PushUnsafe
+                };
+                if !note_replan(&mut report, reason, &here, cfg) {
                     break 'replan;
                 }
                 continue 'replan;
@@ -342,36 +409,56 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             // The last planner has the bare footprint: backing off is measured against the
             // real object, not a padded planner's grown one.
             let bare = planners.last().copied().unwrap_or(planner);
-            let (start, after) =
-                match push_once(world, planner, bare, &sequence, cfg, rng, observer)? {
-                    PushOutcome::Pushed { start, after } => (start, after),
-                    other => {
-                        let reason = if matches!(other, PushOutcome::Disturbed) {
-                            ReplanReason::Disturbed
-                        } else {
-                            transit_required = k == 0 && !with_transit;
-                            ReplanReason::TransitBlocked
-                        };
-                        if !note_replan(&mut report, reason, &world.observe(), cfg) {
-                            break 'replan;
-                        }
-                        continue 'replan;
-                    }
+            let mut pushed = None;
+            let mut outcome = PushOutcome::NoTransit;
+            for &candidate in &candidates {
+                let Some(experience) = library.get(candidate) else {
+                    return Err(Error::Config {
+                        reason: format!(
+                            "the plan uses experience {candidate} which the library lacks"
+                        ),
+                    });
                 };
+                let sequence = experience.sequence.clone();
+                outcome = push_once(world, planner, bare, &sequence, cfg, rng, observer)?;
+                // No transit to this push's start (nothing moved): the next candidate.
+                if !matches!(outcome, PushOutcome::NoTransit) {
+                    pushed = Some(candidate);
+                    break;
+                }
+            }
+            let (chosen, start, after) = match (pushed, outcome) {
+                (Some(c), PushOutcome::Pushed { start, after }) => (c, start, after),
+                (_, other) => {
+                    let reason = if matches!(other, PushOutcome::Disturbed) {
+                        ReplanReason::Disturbed
+                    } else {
+                        transit_required = k == 0 && !with_transit;
+                        ReplanReason::TransitBlocked
+                    };
+                    if !note_replan(&mut report, reason, &world.observe(), cfg) {
+                        break 'replan;
+                    }
+                    continue 'replan;
+                }
+            };
             report.pushes += 1;
+            if Some(chosen) != planned {
+                report.tracking_pushes += 1;
+            }
             transit_required = false;
 
-            let (own, d2) = push_test(library, planned_step.experience, &start, &after, &floor)?;
+            let (own, d2) = push_test(library, chosen, &start, &after, &floor)?;
             // Learning while working, after the test (which must not see this outcome).
             if cfg.learn {
-                learn_outcome(library, planned_step.experience, &start, &after.object);
+                learn_outcome(library, chosen, &start, &after.object);
             }
             report.events.push(Event::Pushed {
                 time_secs: after.time_secs,
-                experience: planned_step.experience,
+                experience: chosen,
                 object_start: start.to_array(),
                 expected: own.mean().to_array(),
-                planned: planned_step.expected.mean().to_array(),
+                planned: target.to_array(),
                 observed: after.object.to_array(),
                 mahalanobis_sq: d2,
             });
@@ -379,14 +466,16 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                 report.success = true;
                 break 'replan;
             }
-            if let Some(reason) =
-                monitor_verdict(cfg, d2, &after.object, &planned_step.expected.mean())
-            {
+            // With tracking, the next push steers back toward the plan; drifting is judged
+            // when it is chosen.
+            let drift_from = (!tracking).then_some(&target);
+            if let Some(reason) = monitor_verdict(cfg, d2, &after.object, drift_from) {
                 if !note_replan(&mut report, reason, &after, cfg) {
                     break 'replan;
                 }
                 continue 'replan;
             }
+            k = (k + 1).min(plan.steps.len());
         }
         // The plan is used up but the goal region was not reached.
         if !note_replan(
@@ -439,7 +528,7 @@ fn push_once<W: World, O: Observer + ?Sized>(
     if legs.is_empty() {
         let Some(p) = planner.plan_transit(&now.robot, &push_start, &now.object, rng) else {
             tracing::info!("no transit to the push start");
-            return Ok(PushOutcome::TransitFailed);
+            return Ok(PushOutcome::NoTransit);
         };
         legs.push(p);
     }
@@ -594,7 +683,9 @@ enum PushOutcome {
         /// The observation once the object came to rest.
         after: exp_core::Observation,
     },
-    /// No transit to the push start, or the robot could not follow it.
+    /// No transit to the push start was found; nothing moved.
+    NoTransit,
+    /// The robot could not follow its transit.
     TransitFailed,
     /// The object moved during the transit.
     Disturbed,
@@ -630,20 +721,97 @@ fn nearest_free_robot_pose(
     None
 }
 
+/// The normalised squared error of `pose` from `target`: 1 on the drift bound's ellipse.
+fn drift_cost(
+    cfg: &ExecuteConfig,
+    pose: &Se2<Global, Object>,
+    target: &Se2<Global, Object>,
+) -> f64 {
+    (pose.distance(target) / cfg.drift_m).powi(2) + (pose.angle_to(target) / cfg.drift_rad).powi(2)
+}
+
+/// How far along its plan the object is: of the plan's poses `nodes[k..=k + 3]` (where
+/// the steps start, then where the last one ends), the index of the one nearest the object
+/// (by [`drift_cost`]); a push that went farther than expected skips the steps it did.
+/// Never goes back.
+fn along_plan(
+    nodes: &[Se2<Global, Object>],
+    k: usize,
+    object: &Se2<Global, Object>,
+    cfg: &ExecuteConfig,
+) -> usize {
+    let last = nodes.len().saturating_sub(1);
+    let mut best = k.min(last);
+    let mut best_cost = f64::INFINITY;
+    for (j, node) in nodes
+        .iter()
+        .enumerate()
+        .take((k + 3).min(last) + 1)
+        .skip(best)
+    {
+        let c = drift_cost(cfg, object, node);
+        if c < best_cost {
+            best = j;
+            best_cost = c;
+        }
+    }
+    best
+}
+
+/// The pushes to make from `from` toward the plan's next pose `target`, best first (the
+/// next ones are tried when no transit reaches the first one's start).
+///
+/// Without tracking ([`ExecuteConfig::track`]) that is the plan's push, `planned`, if it is
+/// collision-free from where the object really is (or unchecked with monitoring off).
+/// With tracking they are the collision-free usable experiences whose mean outcomes from
+/// `from` land nearest `target` by [`drift_cost`], within the drift bound, at most
+/// [`ExecuteConfig::push_alternatives`] of them; the plan's push wins ties, and comes first
+/// whenever the object is where the plan expected it. Empty: no safe push gets there, and
+/// execution re-plans.
+fn choose_pushes(
+    planner: &ExpRrtPlanner,
+    planned: Option<u32>,
+    from: &Se2<Global, Object>,
+    target: &Se2<Global, Object>,
+    cfg: &ExecuteConfig,
+) -> Vec<u32> {
+    if !(cfg.monitor && cfg.track) {
+        return planned
+            .filter(|&e| !cfg.monitor || planner.check_push(e, from) == Some(true))
+            .into_iter()
+            .collect();
+    }
+    let mut candidates: Vec<(f64, bool, u32)> = planner
+        .projected_means(from)
+        .into_iter()
+        .map(|(id, mean)| (drift_cost(cfg, &mean, target), Some(id) != planned, id))
+        .filter(|(c, _, _)| *c <= 1.0)
+        .collect();
+    candidates.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+    candidates
+        .into_iter()
+        .map(|(_, _, id)| id)
+        .filter(|&id| planner.check_push(id, from) == Some(true))
+        .take(cfg.push_alternatives.max(1))
+        .collect()
+}
+
 /// Whether a push calls for a re-plan (with monitoring on): it strayed from its own outcome
 /// distribution (`d2` beyond the chi-square bound), or the object drifted beyond the drift
-/// bound from the plan's expected pose.
+/// bound from the plan's expected pose `planned` (`None`: not tested here; with tracking the
+/// next push's choice judges that).
 fn monitor_verdict(
     cfg: &ExecuteConfig,
     d2: f64,
     observed: &Se2<Global, Object>,
-    planned: &Se2<Global, Object>,
+    planned: Option<&Se2<Global, Object>>,
 ) -> Option<ReplanReason> {
     if !cfg.monitor {
         None
     } else if d2 > cfg.chi2_bound {
         Some(ReplanReason::Strayed)
-    } else if observed.distance(planned) > cfg.drift_m || observed.angle_to(planned) > cfg.drift_rad
+    } else if planned
+        .is_some_and(|p| observed.distance(p) > cfg.drift_m || observed.angle_to(p) > cfg.drift_rad)
     {
         Some(ReplanReason::Drifted)
     } else {
@@ -829,19 +997,19 @@ mod tests {
         let planned = pose(2.0, 1.0, 0.3);
         // Inside both bounds: carry on.
         assert_eq!(
-            monitor_verdict(&cfg, 3.0, &pose(2.1, 1.1, 0.35), &planned),
+            monitor_verdict(&cfg, 3.0, &pose(2.1, 1.1, 0.35), Some(&planned)),
             None
         );
         // Outside the push's own distribution: strayed, wherever the plan expected it.
         assert_eq!(
-            monitor_verdict(&cfg, cfg.chi2_bound + 0.1, &planned, &planned),
+            monitor_verdict(&cfg, cfg.chi2_bound + 0.1, &planned, Some(&planned)),
             Some(ReplanReason::Strayed)
         );
         // A push that behaved as learned, but the object is off the plan by more than the
         // drift bound in position or in heading: drifted.
         let off = cfg.drift_m + 0.01;
         assert_eq!(
-            monitor_verdict(&cfg, 1.0, &pose(2.0 + off, 1.0, 0.3), &planned),
+            monitor_verdict(&cfg, 1.0, &pose(2.0 + off, 1.0, 0.3), Some(&planned)),
             Some(ReplanReason::Drifted)
         );
         assert_eq!(
@@ -849,9 +1017,14 @@ mod tests {
                 &cfg,
                 1.0,
                 &pose(2.0, 1.0, 0.3 + cfg.drift_rad + 0.01),
-                &planned
+                Some(&planned)
             ),
             Some(ReplanReason::Drifted)
+        );
+        // Drift not tested here (tracking tests it when choosing the next push).
+        assert_eq!(
+            monitor_verdict(&cfg, 1.0, &pose(2.0 + off, 1.0, 0.3), None),
+            None
         );
         // Monitoring off (the ablation): never.
         let blind = ExecuteConfig {
@@ -859,7 +1032,7 @@ mod tests {
             ..cfg
         };
         assert_eq!(
-            monitor_verdict(&blind, 1e9, &pose(9.0, 9.0, 3.0), &planned),
+            monitor_verdict(&blind, 1e9, &pose(9.0, 9.0, 3.0), Some(&planned)),
             None
         );
     }
@@ -934,6 +1107,111 @@ mod tests {
         )
         .unwrap();
         assert!(far > 100.0, "{far}");
+    }
+
+    /// A planner over the synthetic library, with a wall 0.6 m in front of (4, 3) so that
+    /// some pushes from there are unsafe.
+    fn walled_planner() -> ExpRrtPlanner {
+        use exp_rrt::synthetic::{KinematicSpec, kinematic_library};
+        let lib = kinematic_library(&KinematicSpec::default());
+        let map = exp_core::Map::from_toml_str(
+            "name = \"t\"\n[bounds]\nmin = [0.0, 0.0]\nmax = [8.0, 6.0]\n\
+             [[obstacles]]\nkind = \"box\"\ncenter = [5.0, 3.0]\nsize = [0.2, 4.0]\n",
+        )
+        .unwrap();
+        ExpRrtPlanner::new(&lib, &map, exp_rrt::ExpRrtConfig::default()).unwrap()
+    }
+
+    /// On the plan, tracking replays the plan's push: from the pose a push was planned
+    /// from, toward the pose it was planned to reach, it is the choice.
+    #[test]
+    fn tracking_keeps_the_planned_push_where_the_object_is_on_the_plan() {
+        let planner = walled_planner();
+        let cfg = ExecuteConfig::default();
+        let from = pose(4.0, 3.0, 0.2);
+        let mut safe = 0;
+        for (id, mean) in planner.projected_means(&from) {
+            let ok = planner.check_push(id, &from) == Some(true);
+            let chosen = choose_pushes(&planner, Some(id), &from, &mean, &cfg)
+                .first()
+                .copied();
+            if ok {
+                safe += 1;
+                assert_eq!(chosen, Some(id));
+            } else {
+                // An unsafe planned push is never made: another that lands nearby, or none.
+                assert_ne!(chosen, Some(id));
+            }
+        }
+        assert!(safe > 10, "{safe}");
+    }
+
+    proptest::proptest! {
+        /// Off the plan, tracking chooses exactly what a brute-force search over the whole
+        /// library would: of the pushes collision-free from where the object is, one whose
+        /// mean outcome lands nearest the target, within the drift bound, or none.
+        #[test]
+        fn tracking_chooses_the_nearest_safe_push_like_brute_force(
+            dx in -0.3f64..0.3, dy in -0.3f64..0.3, dt in -0.4f64..0.4,
+            planned in 0usize..40, track in proptest::bool::ANY,
+        ) {
+            let planner = walled_planner();
+            let cfg = ExecuteConfig { track, ..ExecuteConfig::default() };
+            let plan_from = pose(4.0, 3.0, 0.2);
+            let ids = planner.usable_experiences();
+            let planned = ids[planned % ids.len()];
+            let target = planner
+                .projected_means(&plan_from)
+                .into_iter()
+                .find(|(id, _)| *id == planned)
+                .unwrap()
+                .1;
+            let from = pose(4.0 + dx, 3.0 + dy, 0.2 + dt);
+            let chosen = choose_pushes(&planner, Some(planned), &from, &target, &cfg).first().copied();
+            if track {
+                let brute = planner
+                    .projected_means(&from)
+                    .into_iter()
+                    .filter(|(id, _)| planner.check_push(*id, &from) == Some(true))
+                    .map(|(_, m)| drift_cost(&cfg, &m, &target))
+                    .filter(|c| *c <= 1.0)
+                    .min_by(f64::total_cmp);
+                match (chosen, brute) {
+                    (Some(c), Some(best)) => {
+                        proptest::prop_assert_eq!(planner.check_push(c, &from), Some(true));
+                        let (_, m) = planner
+                            .projected_means(&from)
+                            .into_iter()
+                            .find(|(id, _)| *id == c)
+                            .unwrap();
+                        proptest::prop_assert_eq!(drift_cost(&cfg, &m, &target), best);
+                    }
+                    (None, None) => {}
+                    other => proptest::prop_assert!(false, "chosen vs brute force: {:?}", other),
+                }
+            } else {
+                // The paper's execution: the planned push if it is safe from here, else none.
+                let safe = planner.check_push(planned, &from) == Some(true);
+                proptest::prop_assert_eq!(chosen, safe.then_some(planned));
+            }
+        }
+    }
+
+    /// The object's place along its plan: the nearest of the next few plan poses, never
+    /// one behind.
+    #[test]
+    fn the_place_along_the_plan_moves_forward_to_the_nearest_pose() {
+        let cfg = ExecuteConfig::default();
+        let nodes: Vec<_> = (0..8).map(|i| pose(f64::from(i) * 0.2, 0.0, 0.0)).collect();
+        // Where the plan expects it: that pose.
+        assert_eq!(along_plan(&nodes, 2, &pose(0.4, 0.0, 0.0), &cfg), 2);
+        // Pushed farther than planned: skips ahead, up to three steps.
+        assert_eq!(along_plan(&nodes, 2, &pose(0.81, 0.02, 0.0), &cfg), 4);
+        assert_eq!(along_plan(&nodes, 2, &pose(1.4, 0.0, 0.0), &cfg), 5);
+        // Fallen behind: stays at the current step.
+        assert_eq!(along_plan(&nodes, 4, &pose(0.0, 0.0, 0.0), &cfg), 4);
+        // Past the last step: the end.
+        assert_eq!(along_plan(&nodes, 7, &pose(1.4, 0.0, 0.0), &cfg), 7);
     }
 
     /// After a push the robot backs off until its disc keeps the transit's object clearance,

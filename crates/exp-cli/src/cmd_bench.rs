@@ -50,11 +50,12 @@ struct EvalArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     jobs: Option<usize>,
-    /// Configurations, comma-separated: full, no-sigma, no-replan, no-variance-filter.
+    /// Configurations, comma-separated: full, no-sigma, no-replan, with-variance-filter,
+    /// no-tracking.
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "full,no-sigma,no-replan,no-variance-filter"
+        default_value = "full,no-sigma,no-replan,with-variance-filter,no-tracking"
     )]
     variants: Vec<String>,
     /// Replays per sequence when learning.
@@ -101,8 +102,10 @@ fn parse_variant(s: &str) -> anyhow::Result<Variant> {
         .into_iter()
         .find(|v| v.name() == s)
         .with_context(|| {
+            let names: Vec<&str> = Variant::ALL.iter().map(|v| v.name()).collect();
             format!(
-                "unknown variant `{s}` (expected full, no-sigma, no-replan or no-variance-filter)"
+                "unknown variant `{s}` (expected one of {})",
+                names.join(", ")
             )
         })
 }

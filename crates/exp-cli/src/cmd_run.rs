@@ -115,6 +115,7 @@ pub fn report_json(out: &RunOutcome, wall_secs: f64) -> serde_json::Value {
     let r = &out.report;
     serde_json::json!({
         "success": r.success, "replans": r.replans, "pushes": r.pushes, "collisions": out.collisions,
+        "tracking_pushes": r.tracking_pushes,
         "final_error": {"dist_m": r.final_dist_m, "yaw_rad": r.final_yaw_rad},
         "final_object": r.final_object,
         "robot_start": out.robot_start.to_array(),
@@ -135,9 +136,10 @@ pub fn summary_lines(out: &RunOutcome) -> Vec<String> {
     let r = &out.report;
     vec![
         format!(
-            "{}: {} pushes, {} re-plans, {} collisions",
+            "{}: {} pushes ({} steering back to the plan), {} re-plans, {} collisions",
             if r.success { "success" } else { "FAILED" },
             r.pushes,
+            r.tracking_pushes,
             r.replans,
             out.collisions
         ),

@@ -27,23 +27,32 @@ use crate::run::{RunOptions, run};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Variant {
-    /// Everything on: sigma-point checks, variance filter, monitoring and re-planning.
+    /// The method as [`RunOptions::default`] sets it: sigma-point checks, monitoring,
+    /// re-planning and plan tracking on; the high-variance filter off (measured to cost
+    /// success in exp-sim, see [`RunOptions::planner`]).
     Full,
     /// Collision checks at the mean outcome only, not at the 7 sigma points.
     NoSigma,
     /// Execute the first plan blind: no outcome monitoring, no re-planning.
     NoReplan,
-    /// High-variance experiences kept.
-    NoVarianceFilter,
+    /// High-variance experiences left out: the planner's default
+    /// [`exp_rrt::VarianceFilter`], relaxed to keep at least half of the library
+    /// ([`RunOptions::min_keep_fraction`]). (The journal paper's filter; off in the full
+    /// method, so the ablation switches it on.)
+    WithVarianceFilter,
+    /// The paper's execution: the plan's pushes replayed as planned, no plan tracking
+    /// (see [`exp_behave::execute::ExecuteConfig::track`]).
+    NoTracking,
 }
 
 impl Variant {
     /// All variants, full first.
-    pub const ALL: [Variant; 4] = [
+    pub const ALL: [Variant; 5] = [
         Variant::Full,
         Variant::NoSigma,
         Variant::NoReplan,
-        Variant::NoVarianceFilter,
+        Variant::WithVarianceFilter,
+        Variant::NoTracking,
     ];
 
     /// The name used in reports.
@@ -53,7 +62,8 @@ impl Variant {
             Variant::Full => "full",
             Variant::NoSigma => "no-sigma",
             Variant::NoReplan => "no-replan",
-            Variant::NoVarianceFilter => "no-variance-filter",
+            Variant::WithVarianceFilter => "with-variance-filter",
+            Variant::NoTracking => "no-tracking",
         }
     }
 
@@ -65,7 +75,10 @@ impl Variant {
                 opts.execute.monitor = false;
                 opts.execute.max_replans = 0;
             }
-            Variant::NoVarianceFilter => opts.planner.variance_filter = None,
+            Variant::WithVarianceFilter => {
+                opts.planner.variance_filter = Some(exp_rrt::VarianceFilter::default());
+            }
+            Variant::NoTracking => opts.execute.track = false,
         }
     }
 }
@@ -127,6 +140,8 @@ pub struct TrialResult {
     pub replans: usize,
     /// Pushes.
     pub pushes: usize,
+    /// Of those, pushes plan tracking chose instead of the plan's own.
+    pub tracking_pushes: usize,
     /// Object or robot contacts with obstacles or bounds.
     pub collisions: usize,
     /// Whether the first plan was found.
@@ -174,6 +189,7 @@ impl TrialResult {
             success: false,
             replans: 0,
             pushes: 0,
+            tracking_pushes: 0,
             collisions: 0,
             first_plan_found: false,
             first_plan_ms: f64::NAN,
@@ -274,6 +290,7 @@ pub fn evaluate(
                 success: out.report.success,
                 replans: out.report.replans,
                 pushes: out.report.pushes,
+                tracking_pushes: out.report.tracking_pushes,
                 collisions: out.collisions,
                 first_plan_found: first.is_some(),
                 first_plan_ms: plan_times_ms.first().copied().unwrap_or(f64::NAN),
@@ -383,8 +400,13 @@ pub fn summarize<'a>(results: impl IntoIterator<Item = &'a TrialResult>) -> Summ
 }
 
 /// The benchmark report: the full method overall, by object and by map, and each variant.
+/// (When the full method was not among the variants run, the headline figures are those
+/// of the first variant run, named in `variant`.)
 #[derive(Debug, Clone, Serialize)]
 pub struct Report {
+    /// The configuration of the headline figures: `full`, or the first variant run
+    /// without it.
+    pub variant: Variant,
     /// Trials of the full method.
     pub trials: usize,
     /// Success rate of the full method.
@@ -412,10 +434,16 @@ pub struct Report {
 /// Builds the report from all trials.
 #[must_use]
 pub fn report(results: &[TrialResult]) -> Report {
-    let full: Vec<&TrialResult> = results
-        .iter()
-        .filter(|r| r.variant == Variant::Full)
-        .collect();
+    let headline = if results.iter().any(|r| r.variant == Variant::Full) {
+        Variant::Full
+    } else {
+        results
+            .iter()
+            .map(|r| r.variant)
+            .min()
+            .unwrap_or(Variant::Full)
+    };
+    let full: Vec<&TrialResult> = results.iter().filter(|r| r.variant == headline).collect();
     let group = |key: &dyn Fn(&TrialResult) -> String, rs: &[&TrialResult]| {
         let mut m: BTreeMap<String, Vec<&TrialResult>> = BTreeMap::new();
         for r in rs {
@@ -428,6 +456,7 @@ pub fn report(results: &[TrialResult]) -> Report {
     let all: Vec<&TrialResult> = results.iter().collect();
     let overall = summarize(full.iter().copied());
     Report {
+        variant: headline,
         trials: overall.trials,
         success_rate: overall.success_rate,
         mean_replans: overall.mean_replans,
@@ -465,13 +494,18 @@ pub fn markdown(rep: &Report) -> String {
             x.final_yaw_rad_p50.to_degrees()
         );
     };
-    s.push_str("### Full method, by object\n\n");
+    let name = if rep.variant == Variant::Full {
+        "Full method".to_owned()
+    } else {
+        format!("Variant `{}`", rep.variant.name())
+    };
+    let _ = write!(s, "### {name}, by object\n\n");
     s.push_str(header);
     for (k, v) in &rep.by_object {
         row(&mut s, k, v);
     }
     row(&mut s, "**all**", &rep.overall);
-    s.push_str("\n### Full method, by map\n\n");
+    let _ = write!(s, "\n### {name}, by map\n\n");
     s.push_str(header);
     for (k, v) in &rep.by_map {
         row(&mut s, k, v);
@@ -481,7 +515,7 @@ pub fn markdown(rep: &Report) -> String {
     for (k, v) in &rep.by_variant {
         row(&mut s, k, v);
     }
-    s.push_str("\n### Failure reasons (full method)\n\n");
+    let _ = write!(s, "\n### Failure reasons ({})\n\n", rep.variant.name());
     if rep.overall.failures.is_empty() {
         s.push_str("none\n");
     }

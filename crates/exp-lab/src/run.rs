@@ -35,7 +35,14 @@ pub struct RunOptions {
     /// were mostly the ones that fail anyway, and took 80% of the planning time. And the 7
     /// sigma points at 3 standard deviations (`kappa = 6`, not the unscented transform's
     /// usual sqrt(3)): measured on the 240-pair benchmark side by side, that halved the
-    /// collisions (129 -> 67) for 3 points of success (59.2% -> 56.2%).
+    /// collisions (129 -> 67) for 3 points of success (59.2% -> 56.2%). And no
+    /// high-variance filter (`variance_filter: None`, where the planner's own default
+    /// leaves out experiences with a position std over 0.1 m or a heading std over 0.15
+    /// rad): measured on the same 240 pairs side by side, leaving them in raised success
+    /// from 56.2% to 69.6% and lowered collisions from 67 to 57. The sigma-point checks
+    /// already keep an uncertain push away from the furniture where its spread matters,
+    /// while the filter took away whole push directions of the stool and the tray cart in
+    /// the open as well. `bench eval --variants with-variance-filter` measures it on.
     pub planner: ExpRrtConfig,
     /// Execution and monitoring.
     pub execute: ExecuteConfig,
@@ -54,6 +61,7 @@ impl Default for RunOptions {
             planner: ExpRrtConfig {
                 max_nodes: 12_000,
                 sigma: exp_core::SigmaParams { kappa: 6.0 },
+                variance_filter: None,
                 ..ExpRrtConfig::default()
             },
             execute: ExecuteConfig::default(),

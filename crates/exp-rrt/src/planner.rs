@@ -496,6 +496,19 @@ impl ExpRrtPlanner {
         self.primitives.iter().map(|p| p.id).collect()
     }
 
+    /// Where each usable experience would leave the object's mean, pushed from `from`: `(id,
+    /// projected mean)` in library order. With [`Self::check_push`] this lets execution
+    /// choose, from where the object really is, the push that lands nearest its plan's next
+    /// pose (plan tracking) instead of the planned push from the planned pose.
+    #[must_use]
+    pub fn projected_means(&self, from: &Se2<Global, Object>) -> Vec<(u32, Se2<Global, Object>)> {
+        let g_s: Se2<Global, Stationary> = from.retag();
+        self.primitives
+            .iter()
+            .map(|p| (p.id, g_s * p.mean))
+            .collect()
+    }
+
     /// Ids of the experiences the variance filter left out.
     #[must_use]
     pub fn filtered_out(&self) -> &[u32] {

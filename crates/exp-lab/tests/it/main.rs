@@ -71,3 +71,69 @@ fn the_robot_starts_behind_the_object_as_seen_along_the_way_to_the_goal() {
     assert!(robot.x() < start.x() - 0.5, "{robot:?}");
     assert!(planner.check_robot_pose(&robot, &start).is_ok());
 }
+
+/// Every push an execution makes, the plan's own or one chosen by plan tracking, is
+/// collision-free by the planner's checks from where the object really was when it started
+/// (the bare footprint's checks, which every padded planner of the run implies); without
+/// tracking every push is the plan's.
+#[test]
+fn every_executed_push_is_safe_from_where_the_object_really_was() {
+    use exp_behave::execute::Event;
+    use exp_behave::explore::ExploreConfig;
+    use exp_lab::run::{RunOptions, run};
+    let spec = exp_sim::ObjectSpec::builtin("chair").unwrap();
+    let explore = ExploreConfig {
+        directions: 8,
+        replays: 4,
+        ..ExploreConfig::default()
+    };
+    let (library, _) =
+        exp_lab::learn::learn(&spec, &exp_sim::SimConfig::default(), &explore, 4, &|_| {}).unwrap();
+    // A corridor 1.1 m wide: the chair (0.66 m) has 22 cm either side, and pushes that
+    // would graze a wall are common.
+    let room = map(
+        "[[obstacles]]\nkind = \"box\"\ncenter = [5.0, 1.225]\nsize = [10.0, 2.45]\n\
+         [[obstacles]]\nkind = \"box\"\ncenter = [5.0, 4.775]\nsize = [10.0, 2.45]\n",
+    );
+    let start: Se2<Global, Object> = Se2::new(1.5, 3.0, 0.0).unwrap();
+    let goal: Se2<Global, Object> = Se2::new(8.5, 3.0, 0.0).unwrap();
+    for track in [true, false] {
+        let mut opts = RunOptions {
+            seed: 7,
+            ..RunOptions::default()
+        };
+        opts.execute.track = track;
+        let mut lib = library.clone();
+        let out = run(&spec, &mut lib, &room, start, goal, &opts).unwrap();
+        let report = &out.report;
+        assert!(report.pushes > 5, "track {track}: {report:?}");
+        let mut cfg = opts.planner;
+        cfg.goal_tolerance_m = opts.execute.goal_tolerance_m;
+        cfg.goal_tolerance_rad = opts.execute.goal_tolerance_rad;
+        let bare = exp_rrt::ExpRrtPlanner::new(&library, &room, cfg).unwrap();
+        let mut pushes = 0;
+        for e in &report.events {
+            if let Event::Pushed {
+                experience,
+                object_start,
+                ..
+            } = e
+            {
+                pushes += 1;
+                let from = Se2::new_unchecked(object_start[0], object_start[1], object_start[2]);
+                assert_eq!(
+                    bare.check_push(*experience, &from),
+                    Some(true),
+                    "track {track}: push {pushes} ({experience}) from {object_start:?}"
+                );
+            }
+        }
+        assert_eq!(pushes, report.pushes);
+        if track {
+            // This run does exercise tracking (a fixed seed: deterministic).
+            assert!(report.tracking_pushes > 0, "{report:?}");
+        } else {
+            assert_eq!(report.tracking_pushes, 0);
+        }
+    }
+}

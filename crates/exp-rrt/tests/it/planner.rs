@@ -632,3 +632,29 @@ fn the_relaxed_variance_filter_keeps_the_asked_share() {
     }
     assert_eq!(base.relaxed_for(&library(), 0.5), base);
 }
+
+/// `projected_means` places every usable experience's mean outcome where a plan would: the
+/// learned mean composed onto the start pose.
+#[test]
+fn projected_means_compose_each_learned_mean_onto_the_start() {
+    let map = small_map();
+    let lib = library();
+    let planner = ExpRrtPlanner::new(&lib, &map, ExpRrtConfig::default()).unwrap();
+    for p in [
+        pose(1.5, 3.0, 0.0),
+        pose(2.0, 1.2, 2.5),
+        pose(0.9, 4.1, -1.0),
+    ] {
+        let means = planner.projected_means(&p);
+        assert_eq!(
+            means.iter().map(|(id, _)| *id).collect::<Vec<_>>(),
+            planner.usable_experiences()
+        );
+        let g_s: Se2<Global, exp_core::Stationary> = p.retag();
+        for (id, m) in means {
+            let e = lib.experiences.iter().find(|e| e.id == id).unwrap();
+            let expected = g_s * e.outcome_gaussian().mean();
+            assert!(m.distance(&expected) < 1e-12 && m.angle_to(&expected) < 1e-12);
+        }
+    }
+}
