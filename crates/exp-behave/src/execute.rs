@@ -6,16 +6,22 @@
 //! nearest the plan's next pose, see [`ExecuteConfig::track`]), travel to its start (a
 //! transit planned around the object where it actually is), replay the experience's
 //! commands open loop, let the object settle, observe.
-//! Two tests follow every push. The push itself: is the observed pose inside the push's
+//! Tests follow every push. The push itself: is the observed pose inside the push's
 //! learned outcome distribution, placed where the object really started (squared Mahalanobis
 //! distance within a chi-square bound with 3 degrees of freedom)? And the plan: has the
 //! object drifted farther from the plan's expected pose than a bound? (Each push is tested
 //! from where it really started, so that small deviations, which add up along a plan, do
-//! not count as a push gone wrong.) If either fails, or the next transit is blocked, or the
-//! next push replayed from where the object really is would not be collision-free, re-plan
+//! not count as a push gone wrong.) With tracking the drift test moves to the choice of the
+//! next push: off the plan means no safe push is expected to land within the bound of the
+//! plan's next pose. If a test fails, or the next transit is blocked, or no push (the
+//! planned one without tracking) is collision-free from where the object really is, re-plan
 //! from the observed pose. A transit that moves the object is stopped at once, and the
 //! object re-planned for where it comes to rest. Stop at success (the paper's criterion: within
 //! 0.2 m and pi/9 rad of the goal), or after a bounded number of re-plans or pushes.
+//!
+//! With learning while working, the outcome test and the choice of pushes use different
+//! statistics: the test reads the library as it is updated, while the planners (and so the
+//! tracking choice) keep the means they were built with until they are rebuilt.
 
 use std::time::Instant;
 
@@ -48,13 +54,15 @@ pub struct ExecuteConfig {
     /// the robot's approach adds its own alignment error.
     pub floor_std: [f64; 3],
     /// The object counts as off its plan, and execution re-plans, when it rests farther than
-    /// this from the plan's expected pose, metres. Default 0.25: more than the goal
-    /// tolerance, so a plan still ends in or near the goal region; the remaining pushes are
-    /// re-checked for safety from where the object really is before each one.
+    /// this from the plan's expected pose, metres; with tracking, when no safe push is
+    /// expected to land within this (and [`ExecuteConfig::drift_rad`], an ellipse in pose
+    /// space) of the plan's next pose. Default 0.3: more than the goal tolerance, so a plan
+    /// still ends in or near the goal region; the remaining pushes are re-checked for safety
+    /// from where the object really is before each one.
     pub drift_m: f64,
-    /// ... or turned farther than this from it, radians. Default 15 deg.
+    /// ... or turned farther than this from it, radians. Default 20 deg.
     pub drift_rad: f64,
-    /// Re-plans allowed before giving up. Default 20.
+    /// Re-plans allowed before giving up. Default 60.
     pub max_replans: usize,
     /// Pushes allowed before giving up. Default 200 (the learned pushes move an object 0.1-0.3 m
     /// each, so a 12 m transport takes 50-100).
@@ -188,16 +196,23 @@ impl std::fmt::Display for Failure {
 pub enum ReplanReason {
     /// The object ended outside the push's outcome distribution (placed where it started).
     Strayed,
-    /// The object drifted farther from the plan's expected pose than the drift bound.
+    /// The object drifted farther from the plan's expected pose than the drift bound (with
+    /// tracking: it is off the plan, and no safe push is expected to land within the bound
+    /// of the plan's next pose).
     Drifted,
-    /// No transit to the next push's start pose exists (or the robot could not follow it).
+    /// No transit to the next push's start pose exists (with tracking: to any of the best
+    /// pushes' starts), or the robot could not follow it.
     TransitBlocked,
-    /// The plan ran out of steps without reaching the goal region.
+    /// The plan ran out of steps without reaching the goal region (with tracking, also after
+    /// the homing pushes toward the goal).
     PlanExhausted,
     /// The object moved while the robot travelled to the push start (it was bumped).
     Disturbed,
     /// The next push, replayed from where the object really is, would not be collision-free
-    /// (sigma points or swept footprints): pushing anyway is unsafe.
+    /// (sigma points or swept footprints): pushing anyway is unsafe. With tracking: no
+    /// usable push from there is both collision-free and expected to land near the plan's
+    /// next pose, while the object is still on the plan. Also when the robot's arrival
+    /// nudged the object to where the chosen push is no longer collision-free.
     PushUnsafe,
 }
 
@@ -226,7 +241,9 @@ pub enum Event {
         object_start: [f64; 3],
         /// The mean of the push's learned outcome from where the object started.
         expected: [f64; 3],
-        /// The mean the plan expected (from where the plan expected the object to start).
+        /// The pose the push aimed for: the plan's expected mean for this step (from where
+        /// the plan expected the object to start); with tracking, past the plan's last step,
+        /// the goal.
         planned: [f64; 3],
         /// Where the object came to rest.
         observed: [f64; 3],
@@ -367,6 +384,7 @@ pub fn execute<W: World, O: Observer + ?Sized>(
         // The next step of the plan, and the pushes made toward the goal past its end.
         let mut k = 0;
         let mut homing = 0;
+        let mut pushes_this_plan = 0_usize;
         loop {
             if report.pushes >= cfg.max_pushes {
                 report.failure = Some(Failure::PushLimit {
@@ -396,7 +414,10 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                     && nodes
                         .get(k)
                         .is_some_and(|n| drift_cost(cfg, &here.object, n) > 1.0);
-                let reason = if off {
+                let reason = if planned.is_none() {
+                    // Homing past the plan's end found no push toward the goal.
+                    ReplanReason::PlanExhausted
+                } else if off {
                     ReplanReason::Drifted
                 } else {
                     ReplanReason::PushUnsafe
@@ -420,7 +441,9 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                     });
                 };
                 let sequence = experience.sequence.clone();
-                outcome = push_once(world, planner, bare, &sequence, cfg, rng, observer)?;
+                outcome = push_once(
+                    world, planner, bare, candidate, &sequence, cfg, rng, observer,
+                )?;
                 // No transit to this push's start (nothing moved): the next candidate.
                 if !matches!(outcome, PushOutcome::NoTransit) {
                     pushed = Some(candidate);
@@ -432,8 +455,10 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                 (_, other) => {
                     let reason = if matches!(other, PushOutcome::Disturbed) {
                         ReplanReason::Disturbed
+                    } else if matches!(other, PushOutcome::Unsafe) {
+                        ReplanReason::PushUnsafe
                     } else {
-                        transit_required = k == 0 && !with_transit;
+                        transit_required = pushes_this_plan == 0 && !with_transit;
                         ReplanReason::TransitBlocked
                     };
                     if !note_replan(&mut report, reason, &world.observe(), cfg) {
@@ -443,6 +468,7 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                 }
             };
             report.pushes += 1;
+            pushes_this_plan += 1;
             if Some(chosen) != planned {
                 report.tracking_pushes += 1;
             }
@@ -475,7 +501,11 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                 }
                 continue 'replan;
             }
-            k = (k + 1).min(plan.steps.len());
+            // Without tracking the next step follows; with it, where the object came to rest
+            // decides (a push that fell short is followed by another toward the same pose).
+            if !tracking {
+                k += 1;
+            }
         }
         // The plan is used up but the goal region was not reached.
         if !note_replan(
@@ -498,10 +528,12 @@ pub fn execute<W: World, O: Observer + ?Sized>(
 
 /// Travels to the push start around the object where it is, replays the sequence's
 /// commands open loop and waits for rest.
+#[allow(clippy::too_many_arguments)]
 fn push_once<W: World, O: Observer + ?Sized>(
     world: &mut W,
     planner: &ExpRrtPlanner,
     bare: &ExpRrtPlanner,
+    experience: u32,
     sequence: &exp_core::Sequence,
     cfg: &ExecuteConfig,
     rng: &mut DetRng,
@@ -599,6 +631,12 @@ fn push_once<W: World, O: Observer + ?Sized>(
         );
         return Ok(PushOutcome::Disturbed);
     }
+    // The push was checked from where the object rested before the transit; the transit may
+    // have nudged it (less than the disturbance bound): check again from where it is now.
+    if cfg.monitor && planner.check_push(experience, &start) != Some(true) {
+        tracing::info!("the push is no longer safe from where the object is after the transit");
+        return Ok(PushOutcome::Unsafe);
+    }
     tracing::debug!(time_secs = world.observe().time_secs, "pushing");
     for a in sequence.actions() {
         step(world, a, sequence.dt_secs(), observer).map_err(Error::world)?;
@@ -687,6 +725,8 @@ enum PushOutcome {
     NoTransit,
     /// The robot could not follow its transit.
     TransitFailed,
+    /// The push is not collision-free from where the object is once the robot arrived.
+    Unsafe,
     /// The object moved during the transit.
     Disturbed,
 }

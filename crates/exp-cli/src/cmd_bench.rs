@@ -250,6 +250,11 @@ fn write_outputs(
         write(&format!("ompl/{name}"), &text)?;
     }
     // Plots.
+    let headline = if report.variant == Variant::Full {
+        "full method".to_owned()
+    } else {
+        format!("variant {}", report.variant.name())
+    };
     let objects: Vec<String> = subjects.iter().map(|s| s.spec.name.clone()).collect();
     let map_names: Vec<String> = maps.iter().map(|m| m.name.clone()).collect();
     let values: Vec<Vec<f64>> = objects
@@ -267,7 +272,7 @@ fn write_outputs(
         })
         .collect();
     let svg = exp_viz::chart::bar_chart(
-        "Success rate by object and map (full method)",
+        &format!("Success rate by object and map ({headline})"),
         "success rate",
         &map_names,
         &objects,
@@ -277,7 +282,7 @@ fn write_outputs(
     exp_viz::write_svg(&out.join("success.svg"), &svg, true)?;
     let full: Vec<&exp_lab::eval::TrialResult> = results
         .iter()
-        .filter(|r| r.variant == Variant::Full)
+        .filter(|r| r.variant == report.variant)
         .collect();
     let times: Vec<f64> = full
         .iter()
@@ -285,7 +290,7 @@ fn write_outputs(
         .collect();
     let hi = times.iter().copied().fold(1.0, f64::max);
     let svg = exp_viz::chart::histogram(
-        "Planning time per plan (full method)",
+        &format!("Planning time per plan ({headline})"),
         "milliseconds",
         &times,
         0.0,
@@ -296,7 +301,7 @@ fn write_outputs(
     let replans: Vec<f64> = full.iter().map(|r| r.replans as f64).collect();
     let hi = replans.iter().copied().fold(1.0, f64::max);
     let svg = exp_viz::chart::histogram(
-        "Re-plans per run (full method)",
+        &format!("Re-plans per run ({headline})"),
         "re-plans",
         &replans,
         -0.5,

@@ -136,12 +136,17 @@ pub fn summary_lines(out: &RunOutcome) -> Vec<String> {
     let r = &out.report;
     vec![
         format!(
-            "{}: {} pushes ({} steering back to the plan), {} re-plans, {} collisions",
+            "{}: {} pushes, {} re-plan{}, {} collision{}",
             if r.success { "success" } else { "FAILED" },
             r.pushes,
-            r.tracking_pushes,
             r.replans,
-            out.collisions
+            if r.replans == 1 { "" } else { "s" },
+            out.collisions,
+            if out.collisions == 1 { "" } else { "s" }
+        ),
+        format!(
+            "{} of the pushes chosen by plan tracking instead of the plan's own",
+            r.tracking_pushes
         ),
         format!(
             "final error {:.3} m, {:.1} deg",

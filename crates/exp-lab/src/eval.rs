@@ -401,11 +401,11 @@ pub fn summarize<'a>(results: impl IntoIterator<Item = &'a TrialResult>) -> Summ
 
 /// The benchmark report: the full method overall, by object and by map, and each variant.
 /// (When the full method was not among the variants run, the headline figures are those
-/// of the first variant run, named in `variant`.)
+/// of the variant run that comes first in [`Variant::ALL`], named in `variant`.)
 #[derive(Debug, Clone, Serialize)]
 pub struct Report {
-    /// The configuration of the headline figures: `full`, or the first variant run
-    /// without it.
+    /// The configuration of the headline figures (all the "full method" fields below):
+    /// `full`, or without it the variant run that comes first in [`Variant::ALL`].
     pub variant: Variant,
     /// Trials of the full method.
     pub trials: usize,
