@@ -144,10 +144,7 @@ pub fn summary_lines(out: &RunOutcome) -> Vec<String> {
             out.collisions,
             if out.collisions == 1 { "" } else { "s" }
         ),
-        format!(
-            "{} of the pushes chosen by plan tracking instead of the plan's own",
-            r.tracking_pushes
-        ),
+        format!("{} of them chosen by plan tracking", r.tracking_pushes),
         format!(
             "final error {:.3} m, {:.1} deg",
             r.final_dist_m,
