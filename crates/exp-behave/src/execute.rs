@@ -430,7 +430,8 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             // The last planner has the bare footprint: backing off is measured against the
             // real object, not a padded planner's grown one.
             let bare = planners.last().copied().unwrap_or(planner);
-            let mut pushed = None;
+            // The candidate tried last, and what came of it.
+            let mut chosen = candidates[0];
             let mut outcome = PushOutcome::NoTransit;
             for &candidate in &candidates {
                 let Some(experience) = library.get(candidate) else {
@@ -441,18 +442,18 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                     });
                 };
                 let sequence = experience.sequence.clone();
+                chosen = candidate;
                 outcome = push_once(
                     world, planner, bare, candidate, &sequence, cfg, rng, observer,
                 )?;
                 // No transit to this push's start (nothing moved): the next candidate.
                 if !matches!(outcome, PushOutcome::NoTransit) {
-                    pushed = Some(candidate);
                     break;
                 }
             }
-            let (chosen, start, after) = match (pushed, outcome) {
-                (Some(c), PushOutcome::Pushed { start, after }) => (c, start, after),
-                (_, other) => {
+            let (start, after) = match outcome {
+                PushOutcome::Pushed { start, after } => (start, after),
+                other => {
                     let reason = if matches!(other, PushOutcome::Disturbed) {
                         ReplanReason::Disturbed
                     } else if matches!(other, PushOutcome::Unsafe) {
