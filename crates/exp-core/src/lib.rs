@@ -71,6 +71,6 @@ pub use library::{Experience, Library, Provenance};
 pub use map::{Bounds, Map, Obstacle};
 pub use parry2d;
 pub use sequence::{Replay, Sample, Sequence};
-pub use similarity::{similarity, similarity_raw};
+pub use similarity::{similarity, similarity_raw, unit_pose};
 pub use uncertainty::{Ellipse, PoseGaussian, SigmaParams, SigmaPoint, Welford, pose_difference};
 pub use world::{Observation, World};

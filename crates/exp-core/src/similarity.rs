@@ -1,6 +1,6 @@
 //! The pose similarity of Exp-RRT (paper, Eq. 3).
 
-use crate::frame::{Se2, wrap_angle};
+use crate::frame::Se2;
 
 /// Eq. 3: `sim(p1, p2) = d_max / dist(p1, p2) * cos(theta1 - theta2)`.
 ///
@@ -23,23 +23,33 @@ use crate::frame::{Se2, wrap_angle};
 /// ```
 #[must_use]
 pub fn similarity<A, B>(p1: &Se2<A, B>, p2: &Se2<A, B>, d_max: f64) -> f64 {
-    similarity_raw(
-        p1.x(),
-        p1.y(),
-        p1.theta(),
-        p2.x(),
-        p2.y(),
-        p2.theta(),
-        d_max,
-    )
+    similarity_raw(unit_pose(p1), unit_pose(p2), d_max)
 }
 
-/// [`similarity`] on raw coordinates, for hot loops over stored node arrays.
+/// A pose as `[x, y, cos theta, sin theta]`, the form [`similarity_raw`] scores: no
+/// trigonometry is needed to compare two of them.
 #[must_use]
 #[inline]
-pub fn similarity_raw(x1: f64, y1: f64, t1: f64, x2: f64, y2: f64, t2: f64, d_max: f64) -> f64 {
-    let dist = (x1 - x2).hypot(y1 - y2);
-    let c = wrap_angle(t1 - t2).cos();
+pub fn unit_pose<A, B>(p: &Se2<A, B>) -> [f64; 4] {
+    let iso = p.isometry();
+    [
+        iso.translation.x,
+        iso.translation.y,
+        iso.rotation.re,
+        iso.rotation.im,
+    ]
+}
+
+/// [`similarity`] on poses in the [`unit_pose`] form `[x, y, cos theta, sin theta]`, for
+/// hot loops over stored node arrays: `cos(theta1 - theta2)` is
+/// `cos1 * cos2 + sin1 * sin2` (clamped to [-1, 1] against rounding), so no angle is
+/// wrapped and no trigonometric function is called.
+#[must_use]
+#[inline]
+pub fn similarity_raw(p1: [f64; 4], p2: [f64; 4], d_max: f64) -> f64 {
+    let (dx, dy) = (p1[0] - p2[0], p1[1] - p2[1]);
+    let dist = (dx * dx + dy * dy).sqrt();
+    let c = (p1[2] * p2[2] + p1[3] * p2[3]).clamp(-1.0, 1.0);
     if dist > 0.0 {
         d_max / dist * c
     } else if c > 0.0 {

@@ -1,18 +1,30 @@
-//! Accelerated collision checks against a [`Map`]: a uniform broad-phase grid over the
+//! Accelerated collision checks against a [`Map`]: a clearance field that accepts a
+//! footprint far from every obstacle in one lookup, a uniform broad-phase grid over the
 //! obstacles' bounding boxes, then parry2d's exact tests.
 //!
 //! [`MapChecker::collides`] answers exactly what [`Map::collides_shape`] answers (a property
 //! test compares them): a footprint collides when its bounding box leaves the map bounds or
 //! it intersects an obstacle (touching counts). Only the obstacles whose boxes overlap the
 //! query's grid cells are tested, each at most once per query.
+//!
+//! The clearance field ([`MapChecker::clearance_lower_bound`]) holds, for every cell of a
+//! 4 cm grid, a lower bound on the distance from any point of the cell to the nearest
+//! obstacle: the Euclidean distance transform of the cells an obstacle touches, less the
+//! two half-diagonals that separate a point from its cell's centre and an obstacle from
+//! its cell's centre. A footprint whose bounding disc lies inside that bound touches no
+//! obstacle, so most placements in free space cost one lookup and no exact test. The bound
+//! is only ever used to answer "free"; a property test checks it against parry2d's
+//! distances.
 
 use exp_core::na::{Isometry2, Point2};
 use exp_core::parry2d::bounding_volume::{Aabb, BoundingVolume};
-use exp_core::parry2d::shape::{Capsule, Shape, SharedShape};
+use exp_core::parry2d::shape::{Capsule, Segment, Shape, SharedShape};
 use exp_core::{Footprint, Map, shapes_intersect};
 
 /// Broad-phase cell size, metres: about the size of the footprints queried.
 const CELL_M: f64 = 0.5;
+/// Clearance field cell size, metres.
+const FIELD_CELL_M: f64 = 0.04;
 
 /// A footprint ready for repeated queries: its parry2d shape and bounding radius.
 #[derive(Clone)]
@@ -73,6 +85,7 @@ pub struct MapChecker {
     nx: usize,
     ny: usize,
     cells: Vec<Vec<u32>>,
+    field: ClearanceField,
 }
 
 impl std::fmt::Debug for MapChecker {
@@ -108,6 +121,7 @@ impl MapChecker {
             nx,
             ny,
             cells: vec![Vec::new(); nx * ny],
+            field: ClearanceField::new(map.bounds.min, map.bounds.max, &obstacles),
         };
         for (i, o) in obstacles.iter().enumerate() {
             let [x0, x1, y0, y1] = checker.cell_range(&o.aabb);
@@ -189,9 +203,44 @@ impl MapChecker {
                 return true;
             }
         }
+        if self.field.lower_bound(t.x, t.y) > r {
+            return false;
+        }
         self.any_overlapping(&disc, |o| {
             shapes_intersect(iso, placed.shape.as_ref(), &o.iso, o.shape.as_ref())
         })
+    }
+
+    /// Whether the clearance field alone shows the disc swept along `a`-`b` clear of every
+    /// obstacle: marching from `a`, each point's bound less the radius is a stretch of the
+    /// segment the disc sweeps without touching anything. Gives up (false) where the bound
+    /// leaves less than a centimetre, or after 64 steps.
+    fn segment_clear_by_field(&self, a: &Point2<f64>, b: &Point2<f64>, radius: f64) -> bool {
+        const MIN_STEP_M: f64 = 0.01;
+        let ab = b - a;
+        let len = ab.norm();
+        let mut s = 0.0;
+        for _ in 0..64 {
+            let p = if len > 0.0 { a + ab * (s / len) } else { *a };
+            // Every point within `step` of `p` is farther than `radius` from obstacles.
+            let step = self.field.lower_bound(p.x, p.y) - radius - 1e-6;
+            if step < MIN_STEP_M {
+                return false;
+            }
+            s += step;
+            if s >= len {
+                return true;
+            }
+        }
+        false
+    }
+
+    /// A lower bound on the distance from `(x, y)` to the nearest obstacle, metres (the map
+    /// bounds are not obstacles here): 0 on and near obstacles and outside the bounds. See
+    /// the [module docs](self).
+    #[must_use]
+    pub fn clearance_lower_bound(&self, x: f64, y: f64) -> f64 {
+        self.field.lower_bound(x, y)
     }
 
     /// How deep `placed` at `iso` cuts into the obstacles or out of the bounds, metres: 0
@@ -211,6 +260,9 @@ impl MapChecker {
         .fold(0.0_f64, f64::max);
         let t = iso.translation.vector;
         let r = placed.radius;
+        if self.field.lower_bound(t.x, t.y) > r {
+            return depth;
+        }
         let disc = Aabb::new(Point2::new(t.x - r, t.y - r), Point2::new(t.x + r, t.y + r));
         self.any_overlapping(&disc, |o| {
             match exp_core::parry2d::query::contact(
@@ -240,11 +292,188 @@ impl MapChecker {
         if !self.outer.contains(&aabb) {
             return true;
         }
+        if self.segment_clear_by_field(a, b, radius) {
+            return false;
+        }
         let capsule = Capsule::new(*a, *b, radius);
         let id = Isometry2::identity();
         self.any_overlapping(&aabb, |o| {
             shapes_intersect(&id, &capsule as &dyn Shape, &o.iso, o.shape.as_ref())
         })
+    }
+}
+
+/// Lower bounds on the distance to the nearest obstacle over a grid (see the
+/// [module docs](self)).
+struct ClearanceField {
+    origin: [f64; 2],
+    nx: usize,
+    ny: usize,
+    /// Per cell, metres, rounded down.
+    lower: Vec<f32>,
+}
+
+impl ClearanceField {
+    fn new(min: [f64; 2], max: [f64; 2], obstacles: &[ObstacleShape]) -> Self {
+        let h = FIELD_CELL_M;
+        let nx = (((max[0] - min[0]) / h).ceil() as usize).max(1);
+        let ny = (((max[1] - min[1]) / h).ceil() as usize).max(1);
+        // Cells any obstacle touches (a closed cell box overlapping the shape).
+        let mut occupied = vec![false; nx * ny];
+        let cell =
+            exp_core::parry2d::shape::Cuboid::new(exp_core::na::Vector2::new(h / 2.0, h / 2.0));
+        let index = |v: f64, o: f64, n: usize| {
+            let c = ((v - o) / h).floor();
+            if c < 0.0 { 0 } else { (c as usize).min(n - 1) }
+        };
+        for o in obstacles {
+            let (x0, x1) = (
+                index(o.aabb.mins.x, min[0], nx),
+                index(o.aabb.maxs.x, min[0], nx),
+            );
+            let (y0, y1) = (
+                index(o.aabb.mins.y, min[1], ny),
+                index(o.aabb.maxs.y, min[1], ny),
+            );
+            for y in y0..=y1 {
+                for x in x0..=x1 {
+                    let k = y * nx + x;
+                    if occupied[k] {
+                        continue;
+                    }
+                    let centre = Isometry2::translation(
+                        min[0] + (x as f64 + 0.5) * h,
+                        min[1] + (y as f64 + 0.5) * h,
+                    );
+                    occupied[k] = shapes_intersect(&centre, &cell, &o.iso, o.shape.as_ref());
+                }
+            }
+        }
+        let d2 = squared_distance_transform(&occupied, nx, ny);
+        // From any point of a cell to any obstacle point: at least the centre distance less
+        // the two half-diagonals.
+        let slack = h * std::f64::consts::SQRT_2;
+        let lower = d2
+            .iter()
+            .map(|&d| {
+                let v = (d.sqrt() * h - slack).max(0.0);
+                // Round down: the f32 stored never exceeds the f64 bound.
+                let f = v as f32;
+                if f64::from(f) > v {
+                    f.next_down().max(0.0)
+                } else {
+                    f
+                }
+            })
+            .collect();
+        Self {
+            origin: min,
+            nx,
+            ny,
+            lower,
+        }
+    }
+
+    fn lower_bound(&self, x: f64, y: f64) -> f64 {
+        let cx = (x - self.origin[0]) / FIELD_CELL_M;
+        let cy = (y - self.origin[1]) / FIELD_CELL_M;
+        // Outside the grid (or NaN): no bound.
+        if !(cx >= 0.0 && cy >= 0.0) {
+            return 0.0;
+        }
+        let (ix, iy) = (cx as usize, cy as usize);
+        if ix >= self.nx || iy >= self.ny {
+            return 0.0;
+        }
+        f64::from(self.lower[iy * self.nx + ix])
+    }
+}
+
+/// The squared Euclidean distance, in cells, from every cell's centre to the nearest
+/// `occupied` cell's centre (`f64::INFINITY` when none is): Felzenszwalb and Huttenlocher's
+/// exact transform, one lower-envelope-of-parabolas pass per column, then per row.
+fn squared_distance_transform(occupied: &[bool], nx: usize, ny: usize) -> Vec<f64> {
+    let mut grid: Vec<f64> = occupied
+        .iter()
+        .map(|&o| if o { 0.0 } else { f64::INFINITY })
+        .collect();
+    let n = nx.max(ny);
+    let mut f = vec![0.0; n];
+    let mut out = vec![0.0; n];
+    let mut v = vec![0usize; n];
+    let mut z = vec![0.0; n + 1];
+    for x in 0..nx {
+        for y in 0..ny {
+            f[y] = grid[y * nx + x];
+        }
+        distance_transform_1d(&f[..ny], &mut out[..ny], &mut v, &mut z);
+        for y in 0..ny {
+            grid[y * nx + x] = out[y];
+        }
+    }
+    for y in 0..ny {
+        f[..nx].copy_from_slice(&grid[y * nx..(y + 1) * nx]);
+        distance_transform_1d(&f[..nx], &mut out[..nx], &mut v, &mut z);
+        grid[y * nx..(y + 1) * nx].copy_from_slice(&out[..nx]);
+    }
+    grid
+}
+
+/// `out[q] = min_p (q - p)^2 + f[p]`, exactly, in linear time. Infinite `f[p]` never wins.
+fn distance_transform_1d(f: &[f64], out: &mut [f64], v: &mut [usize], z: &mut [f64]) {
+    let n = f.len();
+    // Parabolas of the lower envelope: roots v[..=k], boundaries z[..=k + 1].
+    let mut k: Option<usize> = None;
+    for q in 0..n {
+        if f[q].is_infinite() {
+            continue;
+        }
+        loop {
+            match k {
+                None => {
+                    k = Some(0);
+                    v[0] = q;
+                    z[0] = f64::NEG_INFINITY;
+                    z[1] = f64::INFINITY;
+                    break;
+                }
+                Some(j) => {
+                    let p = v[j];
+                    let (qf, pf) = (q as f64, p as f64);
+                    let s = ((f[q] + qf * qf) - (f[p] + pf * pf)) / (2.0 * (qf - pf));
+                    if s <= z[j] {
+                        k = j.checked_sub(1);
+                        if k.is_none() {
+                            // The new parabola is lowest everywhere.
+                            k = Some(0);
+                            v[0] = q;
+                            z[0] = f64::NEG_INFINITY;
+                            z[1] = f64::INFINITY;
+                            break;
+                        }
+                    } else {
+                        v[j + 1] = q;
+                        z[j + 1] = s;
+                        z[j + 2] = f64::INFINITY;
+                        k = Some(j + 1);
+                        break;
+                    }
+                }
+            }
+        }
+    }
+    let Some(_) = k else {
+        out.fill(f64::INFINITY);
+        return;
+    };
+    let mut j = 0;
+    for (q, o) in out.iter_mut().enumerate() {
+        let qf = q as f64;
+        while z[j + 1] < qf {
+            j += 1;
+        }
+        let p = v[j] as f64;
+        *o = (qf - p) * (qf - p) + f[v[j]];
     }
 }
 
@@ -270,8 +499,25 @@ pub fn segment_signed_depth(
     iso: &Isometry2<f64>,
     prediction_m: f64,
 ) -> f64 {
-    let capsule = Capsule::new(*a, *b, radius);
     let prediction_m = prediction_m.max(0.0);
+    // Where the disc's centre stays outside the shape, the depth is the radius less the
+    // distance from the centre's path to the shape (one GJK distance, or a point
+    // projection); only a path into the shape needs the capsule's penetration (EPA).
+    let core_distance = if a == b {
+        shape.distance_to_point(iso, a, true)
+    } else {
+        exp_core::parry2d::query::distance(
+            &Isometry2::identity(),
+            &Segment::new(*a, *b),
+            iso,
+            shape,
+        )
+        .unwrap_or(0.0)
+    };
+    if core_distance > 0.0 {
+        return (radius - core_distance).max(-prediction_m);
+    }
+    let capsule = Capsule::new(*a, *b, radius);
     match exp_core::parry2d::query::contact(
         &Isometry2::identity(),
         &capsule,
@@ -282,5 +528,38 @@ pub fn segment_signed_depth(
         Ok(Some(c)) => (-c.dist).max(-prediction_m),
         Ok(None) => -prediction_m,
         Err(_) => f64::INFINITY,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use proptest::prelude::*;
+
+    use super::squared_distance_transform;
+
+    proptest! {
+        /// The linear-time transform equals the brute-force minimum over occupied cells.
+        #[test]
+        fn distance_transform_equals_brute_force(
+            (nx, ny, occupied) in (1usize..24, 1usize..24).prop_flat_map(|(nx, ny)| {
+                (Just(nx), Just(ny), proptest::collection::vec(prop::bool::weighted(0.08), nx * ny))
+            }),
+        ) {
+            let got = squared_distance_transform(&occupied, nx, ny);
+            for y in 0..ny {
+                for x in 0..nx {
+                    let mut want = f64::INFINITY;
+                    for oy in 0..ny {
+                        for ox in 0..nx {
+                            if occupied[oy * nx + ox] {
+                                let (dx, dy) = (x as f64 - ox as f64, y as f64 - oy as f64);
+                                want = want.min(dx * dx + dy * dy);
+                            }
+                        }
+                    }
+                    prop_assert_eq!(got[y * nx + x], want, "cell ({}, {})", x, y);
+                }
+            }
+        }
     }
 }

@@ -34,7 +34,7 @@
 
 use std::marker::PhantomData;
 
-use exp_core::{Bounds, Se2, similarity_raw};
+use exp_core::{Bounds, Se2, similarity_raw, unit_pose};
 
 use crate::rrt::{ClosestNode, NodeId};
 
@@ -42,7 +42,7 @@ use crate::rrt::{ClosestNode, NodeId};
 const MAX_PER_CELL: usize = 3;
 /// The grid never gets finer than this, metres.
 const MIN_CELL_M: f64 = 0.02;
-/// Relative slack on distance bounds, so rounding in `hypot` can never prune a node that
+/// Relative slack on distance bounds, so rounding in the distance can never prune a node that
 /// ties or beats the best.
 const BOUND_SLACK: f64 = 1e-9;
 
@@ -54,10 +54,10 @@ pub fn brute_force_closest<A, B>(
     sample: &Se2<A, B>,
     d_max: f64,
 ) -> Option<(NodeId, f64)> {
-    let (sx, sy, st) = (sample.x(), sample.y(), sample.theta());
+    let q = unit_pose(sample);
     let mut best: Option<(usize, f64)> = None;
     for (i, p) in poses.iter().enumerate() {
-        let s = similarity_raw(p.x(), p.y(), p.theta(), sx, sy, st, d_max);
+        let s = similarity_raw(unit_pose(p), q, d_max);
         if best.is_none_or(|(_, b)| s > b) {
             best = Some((i, s));
         }
@@ -78,7 +78,8 @@ pub struct SimilarityIndex<A, B> {
     cells: Vec<Vec<u32>>,
     xs: Vec<f64>,
     ys: Vec<f64>,
-    thetas: Vec<f64>,
+    /// Each node's heading as (cos, sin).
+    headings: Vec<[f64; 2]>,
     /// Inclusive cell range `[x0, x1, y0, y1]` that holds nodes.
     occupied: Option<[usize; 4]>,
     _frames: PhantomData<fn(B) -> A>,
@@ -105,7 +106,7 @@ impl<A, B> SimilarityIndex<A, B> {
             cells: Vec::new(),
             xs: Vec::new(),
             ys: Vec::new(),
-            thetas: Vec::new(),
+            headings: Vec::new(),
             occupied: None,
             _frames: PhantomData,
         };
@@ -136,7 +137,8 @@ impl<A, B> SimilarityIndex<A, B> {
         let id = self.xs.len() as u32;
         self.xs.push(pose.x());
         self.ys.push(pose.y());
-        self.thetas.push(pose.theta());
+        let [_, _, c, sn] = unit_pose(pose);
+        self.headings.push([c, sn]);
         if self.xs.len() > MAX_PER_CELL * self.cells.len() && self.cell_m > MIN_CELL_M {
             self.rebuild((self.cell_m / 2.0).max(MIN_CELL_M));
         } else {
@@ -149,7 +151,7 @@ impl<A, B> SimilarityIndex<A, B> {
     pub fn clear(&mut self) {
         self.xs.clear();
         self.ys.clear();
-        self.thetas.clear();
+        self.headings.clear();
         let coarse = self.extent[0].max(self.extent[1]) / 4.0;
         self.rebuild(coarse);
     }
@@ -194,7 +196,8 @@ impl<A, B> SimilarityIndex<A, B> {
     #[must_use]
     pub fn closest(&self, sample: &Se2<A, B>) -> Option<(NodeId, f64)> {
         let [ox0, ox1, oy0, oy1] = self.occupied?;
-        let (sx, sy, st) = (sample.x(), sample.y(), sample.theta());
+        let q = unit_pose(sample);
+        let (sx, sy) = (q[0], q[1]);
         let (cx, cy) = self.cell_of(sx, sy);
         let h = self.cell_m;
         // Distances from the sample to its own cell's sides; a side beyond which no
@@ -207,6 +210,14 @@ impl<A, B> SimilarityIndex<A, B> {
         let d_max = self.d_max;
         let score = |id: u32, best: &mut Option<(u32, f64)>| {
             let i = id as usize;
+            let node = |i: usize| {
+                [
+                    self.xs[i],
+                    self.ys[i],
+                    self.headings[i][0],
+                    self.headings[i][1],
+                ]
+            };
             let (dx, dy) = (self.xs[i] - sx, self.ys[i] - sy);
             if let Some((bid, b)) = *best {
                 // Cheap pre-test with squared distances: d_max / dist < b cannot win.
@@ -214,12 +225,12 @@ impl<A, B> SimilarityIndex<A, B> {
                 if b > 0.0 && d_max * d_max < b * b * d2 * (1.0 - BOUND_SLACK) {
                     return;
                 }
-                let s = similarity_raw(self.xs[i], self.ys[i], self.thetas[i], sx, sy, st, d_max);
+                let s = similarity_raw(node(i), q, d_max);
                 if s > b || (s == b && id < bid) {
                     *best = Some((id, s));
                 }
             } else {
-                let s = similarity_raw(self.xs[i], self.ys[i], self.thetas[i], sx, sy, st, d_max);
+                let s = similarity_raw(node(i), q, d_max);
                 *best = Some((id, s));
             }
         };

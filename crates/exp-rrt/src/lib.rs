@@ -9,8 +9,9 @@
 //!   closest node, extender (node toward sample: a new state and an edge payload, or
 //!   nothing), validity, goal region, termination. Seeded, typed results, tree export.
 //! - [`index`]: Exp-RRT's closest node, the maximum of Eq. 3, exact and sub-linear.
-//! - [`collision`]: a broad-phase grid over a [`Map`](exp_core::Map)'s obstacles with
-//!   parry2d's exact tests, equal to `Map::collides`.
+//! - [`collision`]: a clearance field (a distance transform that clears most placements in
+//!   free space with one lookup) and a broad-phase grid over a [`Map`](exp_core::Map)'s
+//!   obstacles with parry2d's exact tests, equal to `Map::collides`.
 //! - [`transit`]: the second extender, straight lines for a disc robot, which plans the
 //!   robot's transits between pushes (around obstacles and the object).
 //! - [`planner`]: [`ExpRrtPlanner`], the Exp-RRT push planner and its [`Plan`].

@@ -1,8 +1,9 @@
 //! The Exp-RRT push planner (paper, section 2) over an experience [`Library`] and a [`Map`].
 //!
 //! The tree's states are object poses. Each iteration samples the goal with probability
-//! [`ExpRrtConfig::goal_bias`] (the paper's `1 - p`) or a uniform pose in the map; the
-//! closest node is the one of maximum Eq. 3 similarity ([`SimilarityIndex`]); the object is
+//! [`ExpRrtConfig::goal_bias`] (the paper's `1 - p`) or a uniform pose in the map where the
+//! object fits ([`ExpRrtConfig::free_samples`]; the paper's sampler also draws poses inside
+//! the furniture); the closest node is the one of maximum Eq. 3 similarity ([`SimilarityIndex`]); the object is
 //! imagined at that node, every experience's mean final pose is projected from there, and
 //! the candidates are checked lazily in decreasing similarity to the sample: the first one
 //! that is collision-free becomes the new node. Collision-free means, against the map's
@@ -36,7 +37,8 @@ use exp_core::na::{Isometry2, Point2, SymmetricEigen, Vector2};
 use exp_core::parry2d::bounding_volume::Aabb;
 use exp_core::rng::DetRng;
 use exp_core::{
-    Global, Library, Map, Object, PoseGaussian, Robot, Se2, SigmaParams, Stationary, similarity_raw,
+    Global, Library, Map, Object, PoseGaussian, Robot, Se2, SigmaParams, Stationary,
+    similarity_raw, unit_pose,
 };
 use rand::RngExt as _;
 
@@ -108,6 +110,8 @@ impl VarianceFilter {
 }
 
 /// Exp-RRT's settings. [`Default`] gives the paper's values where the paper has one.
+// Each switch is an independent part of the method that an ablation turns off.
+#[allow(clippy::struct_excessive_bools)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ExpRrtConfig {
     /// Goal reached within this distance, metres (paper: 0.2).
@@ -156,6 +160,10 @@ pub struct ExpRrtConfig {
     /// anything than the start does anywhere along the way, and must end clear (sigma
     /// points included), like every other push. 0 rejects every start in contact.
     pub start_contact_tolerance_m: f64,
+    /// Draw random samples only where the object's footprint (at the sampled heading) is
+    /// collision-free (default `true`), as a valid-state sampler does. Samples inside walls
+    /// only pull the tree against them; in the maze this halves the search time.
+    pub free_samples: bool,
 }
 
 impl Default for ExpRrtConfig {
@@ -176,6 +184,7 @@ impl Default for ExpRrtConfig {
             transit: TransitConfig::default(),
             goal_connect: true,
             start_contact_tolerance_m: 0.03,
+            free_samples: true,
         }
     }
 }
@@ -591,6 +600,30 @@ impl ExpRrtPlanner {
         Some(self.push_verdict(i, &object_start.retag(), depth, &mut counters))
     }
 
+    /// One random sample of the search: a uniform pose in the map bounds, redrawn (up to
+    /// 1,000 times) while the object's footprint there collides when
+    /// [`ExpRrtConfig::free_samples`] is set.
+    pub fn sample_object_pose(&self, rng: &mut DetRng) -> Se2<Global, Object> {
+        let b = &self.bounds;
+        let mut draw = || {
+            Se2::<Global, Object>::new_unchecked(
+                rng.random_range(b.min[0]..=b.max[0]),
+                rng.random_range(b.min[1]..=b.max[1]),
+                rng.random_range(-PI..=PI),
+            )
+        };
+        let mut s = draw();
+        if self.config.free_samples {
+            for _ in 0..1000 {
+                if !self.checker.collides(&self.object, s.isometry()) {
+                    break;
+                }
+                s = draw();
+            }
+        }
+        s
+    }
+
     /// Whether the robot's bounding disc at `robot` keeps the transit's object clearance
     /// ([`TransitConfig::object_clearance_m`]) from the object at `object`. A transit from
     /// a closer start may come as close as its start all the way (the nearer-end rule of
@@ -826,14 +859,7 @@ impl ExpRrtPlanner {
             tol_m: self.config.goal_tolerance_m,
             tol_rad: self.config.goal_tolerance_rad,
         };
-        let b = self.bounds;
-        let sampler = move |rng: &mut DetRng| {
-            Se2::<Global, Object>::new_unchecked(
-                rng.random_range(b.min[0]..=b.max[0]),
-                rng.random_range(b.min[1]..=b.max[1]),
-                rng.random_range(-PI..=PI),
-            )
-        };
+        let sampler = |rng: &mut DetRng| self.sample_object_pose(rng);
         let extender = PushExtender {
             planner: self,
             robot_start,
@@ -1292,16 +1318,18 @@ impl Extender<Se2<Global, Object>> for PushExtender<'_> {
         if self.tried.len() < base + self.words {
             self.tried.resize(base + self.words, 0);
         }
-        let g_s: Se2<Global, Stationary> = from.state.retag();
-        let (tx, ty, tt) = (toward.x(), toward.y(), toward.theta());
-        let (c, s) = (g_s.isometry().rotation.re, g_s.isometry().rotation.im);
-        let (ox, oy, ot) = (g_s.x(), g_s.y(), g_s.theta());
+        let target = unit_pose(toward);
+        let [ox, oy, c, s] = unit_pose(from.state);
         for (sim, p) in self.sims.iter_mut().zip(&planner.primitives) {
-            let m = p.mean.isometry();
-            let (mx, my) = (m.translation.x, m.translation.y);
-            let (px, py) = (ox + c * mx - s * my, oy + s * mx + c * my);
-            let pt = ot + p.mean.theta();
-            *sim = similarity_raw(px, py, pt, tx, ty, tt, planner.d_max);
+            // The node composed with the experience's mean, in the unit-pose form.
+            let [mx, my, mc, ms] = unit_pose(&p.mean);
+            let projected = [
+                ox + c * mx - s * my,
+                oy + s * mx + c * my,
+                c * mc - s * ms,
+                s * mc + c * ms,
+            ];
+            *sim = similarity_raw(projected, target, planner.d_max);
         }
         let robot_before = from.incoming.map(|e| e.robot_end).or(self.robot_start);
         loop {

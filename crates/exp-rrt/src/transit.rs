@@ -43,9 +43,9 @@
 //! ```
 
 use exp_core::na::{Isometry2, Point2};
-use exp_core::parry2d::shape::{Shape, SharedShape};
+use exp_core::parry2d::shape::{Capsule, Shape, SharedShape};
 use exp_core::rng::DetRng;
-use exp_core::{Global, Robot, Se2, wrap_angle};
+use exp_core::{Global, Robot, Se2, shapes_intersect, wrap_angle};
 use rand::RngExt as _;
 
 use crate::collision::{MapChecker, segment_signed_depth};
@@ -235,8 +235,27 @@ impl<'a> DiscSpace<'a> {
             if (a + ab * t - c).norm() > o.reach + self.radius + o.prediction_m {
                 return true;
             }
-            segment_signed_depth(a, b, self.radius, o.shape.as_ref(), &o.iso, o.prediction_m)
-                <= o.allowed_penetration_m
+            let allowed = o.allowed_penetration_m;
+            let touches = |extra: f64| {
+                let capsule = Capsule::new(*a, *b, self.radius + extra);
+                shapes_intersect(&Isometry2::identity(), &capsule, &o.iso, o.shape.as_ref())
+            };
+            if allowed < 0.0 {
+                // A clearance to keep: one intersection test of the disc grown by it (GJK
+                // only) decides, with no penetration depth (EPA) to compute.
+                !touches(-allowed)
+            } else {
+                // Contact allowed to this depth: only an overlapping disc needs the depth.
+                !touches(0.0)
+                    || segment_signed_depth(
+                        a,
+                        b,
+                        self.radius,
+                        o.shape.as_ref(),
+                        &o.iso,
+                        o.prediction_m,
+                    ) <= allowed
+            }
         })
     }
 

@@ -76,3 +76,121 @@ fn a_segment_hits_what_its_discs_hit() {
         }
     }
 }
+
+/// The exact distance from a point to the map's obstacles (not its bounds), by parry2d.
+fn obstacle_distance(map: &exp_core::Map, x: f64, y: f64) -> f64 {
+    use exp_core::na::Point2;
+    map.shapes()
+        .iter()
+        .map(|(iso, shape)| shape.distance_to_point(iso, &Point2::new(x, y), true))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The exact capsule test `segment_collides` accelerates: the swept disc's box leaves the
+/// bounds, or the capsule touches an obstacle.
+fn capsule_collides(
+    map: &exp_core::Map,
+    a: &exp_core::na::Point2<f64>,
+    b: &exp_core::na::Point2<f64>,
+    r: f64,
+) -> bool {
+    use exp_core::na::Isometry2;
+    use exp_core::parry2d::shape::Capsule;
+    let (lo, hi) = (map.bounds.min, map.bounds.max);
+    if a.x.min(b.x) - r < lo[0]
+        || a.y.min(b.y) - r < lo[1]
+        || a.x.max(b.x) + r > hi[0]
+        || a.y.max(b.y) + r > hi[1]
+    {
+        return true;
+    }
+    let capsule = Capsule::new(*a, *b, r);
+    map.shapes().iter().any(|(iso, shape)| {
+        exp_core::shapes_intersect(&Isometry2::identity(), &capsule, iso, shape.as_ref())
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// The clearance field only ever under-estimates: its bound at a point never exceeds
+    /// the exact distance to the nearest obstacle. And it is informative: away from the
+    /// furniture it is most of that distance.
+    #[test]
+    fn clearance_bound_never_exceeds_the_true_distance(
+        map_index in 0usize..6,
+        points in proptest::collection::vec((-0.5..15.5f64, -0.5..15.5f64), 300),
+    ) {
+        let maps = shipped_maps();
+        let map = &maps[map_index % maps.len()];
+        let checker = MapChecker::new(map);
+        let mut informative = 0;
+        for (x, y) in points {
+            let bound = checker.clearance_lower_bound(x, y);
+            let exact = obstacle_distance(map, x, y);
+            prop_assert!(bound >= 0.0);
+            prop_assert!(bound <= exact, "bound {} > distance {} at ({}, {}) in {}", bound, exact, x, y, map.name);
+            // The slack: the half-diagonals of 4 cm cells, twice on each side (the query's
+            // cell and the obstacle's, in the subtraction and in the transform itself).
+            if exact > 0.2 && exact.is_finite() && x > 0.0 && y > 0.0 && x < 15.0 && y < 15.0 {
+                let slack = 4.0 * 0.02 * std::f64::consts::SQRT_2;
+                prop_assert!(bound >= exact - slack - 1e-9, "bound {} far below {} at ({}, {})", bound, exact, x, y);
+                informative += 1;
+            }
+        }
+        prop_assert!(informative > 0);
+    }
+
+    /// The swept-disc test answers what the exact capsule test answers, with the clearance
+    /// field's shortcut taken wherever it applies.
+    #[test]
+    fn segment_check_equals_the_exact_capsule_test(
+        map_index in 0usize..6,
+        segments in proptest::collection::vec(
+            (0.0..15.0f64, 0.0..15.0f64, -2.0..2.0f64, -2.0..2.0f64, 0.05..0.6f64), 200),
+    ) {
+        use exp_core::na::Point2;
+        let maps = shipped_maps();
+        let map = &maps[map_index % maps.len()];
+        let checker = MapChecker::new(map);
+        let (mut hits, mut free) = (0, 0);
+        for (x, y, dx, dy, r) in segments {
+            let (a, b) = (Point2::new(x, y), Point2::new(x + dx, y + dy));
+            let want = capsule_collides(map, &a, &b, r);
+            if want { hits += 1 } else { free += 1 }
+            prop_assert_eq!(checker.segment_collides(&a, &b, r), want, "{:?}-{:?} r {} in {}", a, b, r, map.name);
+            prop_assert_eq!(checker.segment_collides(&a, &a, r), capsule_collides(map, &a, &a, r));
+        }
+        prop_assert!(hits > 0 && free > 0);
+    }
+
+    /// The signed depth of a swept disc into a shape, computed from the distance of the
+    /// disc's path where that stays outside, equals the capsule's contact depth.
+    #[test]
+    fn swept_disc_depth_equals_the_capsule_contact(
+        foot in 0usize..3,
+        (x, y) in (-1.5..1.5f64, -1.5..1.5f64),
+        (dx, dy) in (-1.0..1.0f64, -1.0..1.0f64),
+        point in any::<bool>(),
+        r in 0.05..0.5f64,
+        prediction in 0.0..0.3f64,
+    ) {
+        use exp_core::na::{Isometry2, Point2};
+        use exp_core::parry2d::shape::Capsule;
+        use exp_rrt::collision::segment_signed_depth;
+        let fp = &footprints()[foot];
+        let shape = fp.shape();
+        let iso = Isometry2::identity();
+        let a = Point2::new(x, y);
+        let b = if point { a } else { Point2::new(x + dx, y + dy) };
+        let got = segment_signed_depth(&a, &b, r, shape.as_ref(), &iso, prediction);
+        let capsule = Capsule::new(a, b, r);
+        let want = match exp_core::parry2d::query::contact(&Isometry2::identity(), &capsule, &iso, shape.as_ref(), prediction) {
+            Ok(Some(c)) => (-c.dist).max(-prediction),
+            Ok(None) => -prediction,
+            Err(_) => f64::INFINITY,
+        };
+        // GJK and GJK-EPA agree to their tolerance, about a nanometre.
+        prop_assert!((got - want).abs() <= 1e-7, "{} against {} for {:?}-{:?} r {}", got, want, a, b, r);
+    }
+}

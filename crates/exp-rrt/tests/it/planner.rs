@@ -658,3 +658,56 @@ fn projected_means_compose_each_learned_mean_onto_the_start() {
         }
     }
 }
+
+/// With `free_samples` (the default) every random sample puts the object where it fits,
+/// spread over the whole map; without it, samples fall into the furniture too (the paper's
+/// uniform sampler), and the planner still plans.
+#[test]
+fn samples_fall_only_where_the_object_fits() {
+    let maps = crate::common::shipped_maps();
+    let map = maps.iter().find(|m| m.name == "maze").unwrap();
+    let lib = library();
+    let free = ExpRrtPlanner::new(&lib, map, ExpRrtConfig::default()).unwrap();
+    let uniform = ExpRrtPlanner::new(
+        &lib,
+        map,
+        ExpRrtConfig {
+            free_samples: false,
+            ..ExpRrtConfig::default()
+        },
+    )
+    .unwrap();
+    let mut rng = rng_from_seed(4);
+    let mut quadrants = [0usize; 4];
+    for _ in 0..2000 {
+        let s = free.sample_object_pose(&mut rng);
+        assert!(free.check_object_pose(&s).is_ok(), "{s:?}");
+        quadrants[usize::from(s.x() > 7.5) + 2 * usize::from(s.y() > 7.5)] += 1;
+    }
+    assert!(quadrants.iter().all(|&n| n > 300), "{quadrants:?}");
+    let colliding = (0..2000)
+        .filter(|_| {
+            uniform
+                .check_object_pose(&uniform.sample_object_pose(&mut rng))
+                .is_err()
+        })
+        .count();
+    assert!(colliding > 200, "{colliding}");
+    let start: Se2<Global, Object> = pose(1.5, 1.5, 0.0);
+    let goal: Se2<Global, Object> = pose(2.5, 1.5, 0.0);
+    let small = small_map();
+    let plain = ExpRrtPlanner::new(
+        &lib,
+        &small,
+        ExpRrtConfig {
+            free_samples: false,
+            ..ExpRrtConfig::default()
+        },
+    )
+    .unwrap();
+    let plan = plain
+        .plan(start, None, goal, &mut rng_from_seed(1))
+        .unwrap();
+    let end = plan.final_pose().unwrap();
+    assert!(end.distance(&goal) <= 0.2 && end.angle_to(&goal) <= PI / 9.0);
+}
