@@ -13,7 +13,7 @@ use crate::args::parse_pose;
 
 /// Plan a push sequence that takes the object from `--start` into the goal region.
 ///
-/// Example: `exp plan --library chair.mcap --map fixtures/maps/office.toml --start 2,2,0 --goal 12,12,1.57 --json`
+/// Example: `exp plan --library chair.mcap --map fixtures/maps/office.toml --start 2,2,0 --goal 12,12,1.57 --json --svg plan.svg`
 ///
 /// A start or goal outside the map or in collision is an error (exit code 1) and no search is
 /// run. A search that ends without a plan is not an error: it prints `found: false` with the
@@ -47,6 +47,10 @@ pub struct PlanArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     json: bool,
+    /// Draw the map, the search tree and the plan (ghost footprints, 2-sigma outcome
+    /// ellipses, the robot's pushes and transits) to this SVG file, and a PNG beside it.
+    #[arg(long, value_name = "OUT")]
+    svg: Option<PathBuf>,
 }
 
 fn ms(d: std::time::Duration) -> f64 {
@@ -76,10 +80,39 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<()> {
     if let Err(e @ PlanError::InvalidPose { .. }) = &report.result {
         bail!("{e} (map {})", args.map.display());
     }
+    if let Some(path) = &args.svg {
+        let fig = exp_viz::draw::Figure {
+            map: &map,
+            object: &library.object_footprint,
+            robot: &library.robot_footprint,
+            start: args.start,
+            goal: args.goal,
+            goal_tolerance_m: config.goal_tolerance_m,
+        };
+        let title = format!("exp plan: {} in {}", library.object, map.name);
+        let mut scene = exp_viz::draw::plan_scene(
+            &fig,
+            report.result.as_ref().ok(),
+            Some(&report.tree),
+            &title,
+        );
+        if let Err(e) = &report.result {
+            scene.note(e.to_string());
+        }
+        exp_viz::write_svg(path, &scene.to_svg(), true)
+            .with_context(|| format!("cannot write the picture {}", path.display()))?;
+    }
     if args.json {
         outln!("{}", to_json(&report, &map, &library.object, args.seed));
     } else {
         print_text(&report);
+        if let Some(path) = &args.svg {
+            outln!(
+                "picture: {} and {}",
+                path.display(),
+                path.with_extension("png").display()
+            );
+        }
     }
     Ok(())
 }

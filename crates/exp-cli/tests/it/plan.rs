@@ -166,3 +166,49 @@ fn bad_pose_syntax_and_missing_files_are_named() {
         .failure()
         .stderr(predicate::str::contains("/nonexistent/lib.mcap"));
 }
+
+#[test]
+fn svg_draws_the_plan_and_the_search_tree() {
+    let (start, goal) = problem("office.toml");
+    let dir = tempfile::tempdir().unwrap();
+    let svg = dir.path().join("plan.svg");
+    let out = exp()
+        .args(["plan", "--library"])
+        .arg(library())
+        .arg("--map")
+        .arg(maps().join("office.toml"))
+        .args(["--start", &start, "--goal", &goal, "--seed", "1", "--svg"])
+        .arg(&svg)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("picture: "), "{stdout}");
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.starts_with("<svg"));
+    for label in [
+        "search tree",
+        "planned object path",
+        "2-sigma outcome ellipse",
+        "robot transit",
+        "goal (0.2 m circle)",
+    ] {
+        assert!(text.contains(label), "no {label:?} in the picture");
+    }
+    // One ghost footprint per push at least: the plan's steps are drawn.
+    let pushes = stdout
+        .split_whitespace()
+        .nth(1)
+        .and_then(|n| n.parse::<usize>().ok())
+        .unwrap();
+    assert!(
+        text.matches("<ellipse").count() >= pushes,
+        "{pushes} pushes"
+    );
+    let png = std::fs::read(svg.with_extension("png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+}
