@@ -1012,12 +1012,17 @@ fn note_replan(
     true
 }
 
+/// The error and its sources, `: `-separated; a source whose text the message already ends
+/// with (`"no plan found: {failure}"`) is not repeated.
 fn plan_error_text(e: &PlanError) -> String {
     let mut s = e.to_string();
     let mut src = std::error::Error::source(e);
     while let Some(inner) = src {
-        s.push_str(": ");
-        s.push_str(&inner.to_string());
+        let text = inner.to_string();
+        if !s.ends_with(&text) {
+            s.push_str(": ");
+            s.push_str(&text);
+        }
         src = inner.source();
     }
     s
@@ -1027,6 +1032,18 @@ fn plan_error_text(e: &PlanError) -> String {
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_failure_reason_names_its_cause_once() {
+        let e = PlanError::NotFound {
+            failure: exp_rrt::SearchFailure::Exhausted { nodes: 1 },
+            nodes: 1,
+            best: None,
+        };
+        let text = plan_error_text(&e);
+        assert_eq!(text, e.to_string());
+        assert_eq!(text.matches("cannot grow").count(), 1, "{text}");
+    }
 
     fn pose(x: f64, y: f64, t: f64) -> Se2<Global, Object> {
         Se2::new_unchecked(x, y, t)

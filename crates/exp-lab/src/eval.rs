@@ -27,8 +27,9 @@ use crate::run::{RunOptions, run};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Variant {
-    /// The method as [`RunOptions::default`] sets it: sigma-point checks, monitoring,
-    /// re-planning and plan tracking on; the high-variance filter off (measured to cost
+    /// The method as [`RunOptions::default`] sets it: sigma-point checks (widened by the
+    /// monitoring floor), monitoring, re-planning and plan tracking on; the high-variance
+    /// filter off (measured to cost
     /// success in exp-sim, see [`RunOptions::planner`]).
     Full,
     /// Collision checks at the mean outcome only, not at the 7 sigma points.
@@ -43,16 +44,20 @@ pub enum Variant {
     /// The paper's execution: the plan's pushes replayed as planned, no plan tracking
     /// (see [`exp_behave::execute::ExecuteConfig::track`]).
     NoTracking,
+    /// Sigma points of the learned outcome as it is, not widened by the monitoring floor
+    /// (see [`RunOptions::planner`]).
+    NoOutcomeFloor,
 }
 
 impl Variant {
     /// All variants, full first.
-    pub const ALL: [Variant; 5] = [
+    pub const ALL: [Variant; 6] = [
         Variant::Full,
         Variant::NoSigma,
         Variant::NoReplan,
         Variant::WithVarianceFilter,
         Variant::NoTracking,
+        Variant::NoOutcomeFloor,
     ];
 
     /// The name used in reports.
@@ -64,6 +69,7 @@ impl Variant {
             Variant::NoReplan => "no-replan",
             Variant::WithVarianceFilter => "with-variance-filter",
             Variant::NoTracking => "no-tracking",
+            Variant::NoOutcomeFloor => "no-outcome-floor",
         }
     }
 
@@ -79,6 +85,7 @@ impl Variant {
                 opts.planner.variance_filter = Some(exp_rrt::VarianceFilter::default());
             }
             Variant::NoTracking => opts.execute.track = false,
+            Variant::NoOutcomeFloor => opts.planner.outcome_floor_std = [0.0; 3],
         }
     }
 }

@@ -43,6 +43,15 @@ pub struct RunOptions {
     /// already keep an uncertain push away from the furniture where its spread matters,
     /// while the filter took away whole push directions of the stool and the tray cart in
     /// the open as well. `bench eval --variants with-variance-filter` measures it on.
+    /// And the sigma points of the outcome widened by execution's monitoring floor
+    /// (`outcome_floor_std` = [`ExecuteConfig::floor_std`], 5 cm and 5 degrees), so that a
+    /// push is planned only where every outcome monitoring accepts is checked: executed
+    /// pushes land 2-5 times their learned standard deviations from the learned means
+    /// (each trial's world has its own friction; the robot's approach its own alignment
+    /// error). Measured side by side on the 240 pairs: without it 73.3% success and 64
+    /// collisions (37 of them the tray cart's), with (3 cm, 3 deg) 72.5% and 50, with the
+    /// monitoring floor 69.6% and 37 (the tray cart's 5). `--variants no-outcome-floor`
+    /// measures it off.
     pub planner: ExpRrtConfig,
     /// Execution and monitoring.
     pub execute: ExecuteConfig,
@@ -62,6 +71,7 @@ impl Default for RunOptions {
                 max_nodes: 12_000,
                 sigma: exp_core::SigmaParams { kappa: 6.0 },
                 variance_filter: None,
+                outcome_floor_std: ExecuteConfig::default().floor_std,
                 ..ExpRrtConfig::default()
             },
             execute: ExecuteConfig::default(),

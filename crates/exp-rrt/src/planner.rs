@@ -136,6 +136,16 @@ pub struct ExpRrtConfig {
     pub variance_filter: Option<VarianceFilter>,
     /// Sigma point spread (default kappa = 0: points at +-sqrt(3) sigma).
     pub sigma: SigmaParams,
+    /// Standard deviations `(x m, y m, theta rad)` added (in quadrature) to every
+    /// experience's learned outcome before its sigma points are checked; default 0 (the
+    /// learned distribution as it is). Ten replays from one clean start underestimate
+    /// how far pushes spread in use: measured in exp-sim's evaluation, executed pushes
+    /// land 2-5 times farther from their learned means than the learned standard
+    /// deviations, because each trial's world has its own friction and the robot's approach
+    /// its own alignment error. Set it to what execution's monitoring assumes
+    /// (`exp_behave::execute::ExecuteConfig::floor_std`) so that planning checks what
+    /// monitoring accepts. The plan's steps keep the learned distribution.
+    pub outcome_floor_std: [f64; 3],
     /// Check the object at the 7 sigma points (default); `false` checks the mean only
     /// (an ablation).
     pub check_sigma_points: bool,
@@ -178,6 +188,7 @@ impl Default for ExpRrtConfig {
             goal_bias: 0.3,
             variance_filter: Some(VarianceFilter::default()),
             sigma: SigmaParams::default(),
+            outcome_floor_std: [0.0; 3],
             check_sigma_points: true,
             collision_step_m: 0.05,
             transits: true,
@@ -204,6 +215,19 @@ impl ExpRrtConfig {
         positive("goal_tolerance_m", self.goal_tolerance_m)?;
         positive("goal_tolerance_rad", self.goal_tolerance_rad)?;
         positive("collision_step_m", self.collision_step_m)?;
+        if !self
+            .outcome_floor_std
+            .iter()
+            .all(|v| v.is_finite() && *v >= 0.0)
+        {
+            return Err(Error::InvalidConfig {
+                field: "outcome_floor_std",
+                reason: format!(
+                    "must be three finite non-negative numbers, got {:?}",
+                    self.outcome_floor_std
+                ),
+            });
+        }
         positive("transit.range_m", self.transit.range_m)?;
         if let Some(d) = self.d_max {
             positive("d_max", d)?;
@@ -361,6 +385,8 @@ struct Primitive {
     id: u32,
     mean: Se2<Stationary, Object>,
     outcome: PoseGaussian<Stationary, Object>,
+    /// `outcome` with [`ExpRrtConfig::outcome_floor_std`] added: what the sigma points check.
+    checked: PoseGaussian<Stationary, Object>,
     object_path: Vec<Se2<Stationary, Object>>,
     robot_path: Vec<Se2<Stationary, Robot>>,
     object_sweep: Vec<Isometry2<f64>>,
@@ -1019,7 +1045,7 @@ impl ExpRrtPlanner {
             return PushVerdict::MeanCollides;
         }
         if self.config.check_sigma_points {
-            let expected = prim.outcome.transformed(g_s);
+            let expected = prim.checked.transformed(g_s);
             for (k, sp) in expected.sigma_points(self.config.sigma)[1..]
                 .iter()
                 .enumerate()
@@ -1101,7 +1127,8 @@ impl Primitive {
         // The sigma points of the projected distribution lie within c = sqrt((3 + kappa)
         // lambda_max) of the mean in position and in angle, whatever the frame, so their
         // footprints lie within radius + c (1 + radius) of the mean position.
-        let lambda_max = SymmetricEigen::new(*outcome.covariance())
+        let checked = outcome_floored(&outcome, &config.outcome_floor_std);
+        let lambda_max = SymmetricEigen::new(*checked.covariance())
             .eigenvalues
             .max()
             .max(0.0);
@@ -1115,6 +1142,7 @@ impl Primitive {
             id: e.id,
             mean,
             outcome,
+            checked,
             object_path,
             robot_path,
             object_sweep,
@@ -1122,6 +1150,25 @@ impl Primitive {
             local_box: bx,
         }
     }
+}
+
+/// `outcome` with independent standard deviations `floor_std` added in quadrature (the
+/// covariance plus `diag(floor_std^2)`); `outcome` itself when they are all 0.
+/// (`floor_std` is validated finite and non-negative with the configuration.)
+#[must_use]
+pub(crate) fn outcome_floored<A, B>(
+    outcome: &PoseGaussian<A, B>,
+    floor_std: &[f64; 3],
+) -> PoseGaussian<A, B> {
+    if floor_std.iter().all(|v| *v == 0.0) {
+        return *outcome;
+    }
+    let floor = exp_core::na::Matrix3::from_diagonal(&exp_core::na::Vector3::new(
+        floor_std[0] * floor_std[0],
+        floor_std[1] * floor_std[1],
+        floor_std[2] * floor_std[2],
+    ));
+    outcome.with_floor(&floor).unwrap_or(*outcome)
 }
 
 /// A push's object and robot poses in its stationary frame.

@@ -22,6 +22,9 @@ pub struct VerifyConfig {
     pub sigma: SigmaParams,
     /// Check the sigma points (else the mean only).
     pub check_sigma_points: bool,
+    /// Added to each step's expected distribution before its sigma points are checked
+    /// (see [`ExpRrtConfig::outcome_floor_std`]).
+    pub outcome_floor_std: [f64; 3],
     /// The clearance transits keep from the object, metres (see
     /// [`crate::transit::TransitConfig::object_clearance_m`]).
     pub object_clearance_m: f64,
@@ -38,6 +41,7 @@ impl From<&ExpRrtConfig> for VerifyConfig {
             step_m: c.collision_step_m,
             sigma: c.sigma,
             check_sigma_points: c.check_sigma_points,
+            outcome_floor_std: c.outcome_floor_std,
             object_clearance_m: c.transit.object_clearance_m,
             obstacle_clearance_m: c.transit.obstacle_clearance_m,
             goal_tolerance: (c.goal_tolerance_m, c.goal_tolerance_rad),
@@ -218,7 +222,8 @@ pub fn check_step(
     let robot = library.robot_footprint.shape();
     let r_object = library.object_footprint.bounding_radius();
     let r_robot = library.robot_footprint.bounding_radius();
-    let points = step.expected.sigma_points(config.sigma);
+    let points = crate::planner::outcome_floored(&step.expected, &config.outcome_floor_std)
+        .sigma_points(config.sigma);
     let n_points = if config.check_sigma_points { 7 } else { 1 };
     for (i, sp) in points.iter().take(n_points).enumerate() {
         if map.collides_shape(&object, sp.pose.isometry()) {

@@ -711,3 +711,54 @@ fn samples_fall_only_where_the_object_fits() {
     let end = plan.final_pose().unwrap();
     assert!(end.distance(&goal) <= 0.2 && end.angle_to(&goal) <= PI / 9.0);
 }
+
+/// `outcome_floor_std` widens the distribution whose sigma points are checked: next to a
+/// wall, pushes whose learned spread fits are refused once the floor reaches the wall, and
+/// never the other way round; the independent re-check uses the same floor; a negative or
+/// NaN floor is a configuration error.
+#[test]
+fn an_outcome_floor_widens_the_checked_sigma_points() {
+    let map = small_map();
+    let lib = library();
+    let plain = ExpRrtPlanner::new(&lib, &map, ExpRrtConfig::default()).unwrap();
+    let floor_cfg = ExpRrtConfig {
+        outcome_floor_std: [0.08, 0.08, 0.05],
+        ..ExpRrtConfig::default()
+    };
+    let floored = ExpRrtPlanner::new(&lib, &map, floor_cfg).unwrap();
+    // The object beside the wall at x = 3.85-4.15 (its footprint's right edge ~15 cm from
+    // it), facing along the wall.
+    let at: Se2<Global, Object> = pose(3.35, 1.2, PI / 2.0);
+    let (mut refused_only_with_floor, mut free_with_floor) = (0, 0);
+    for e in &lib.experiences {
+        let (Some(p), Some(f)) = (plain.check_push(e.id, &at), floored.check_push(e.id, &at))
+        else {
+            continue;
+        };
+        assert!(!f || p, "experience {} free only with the floor", e.id);
+        refused_only_with_floor += usize::from(p && !f);
+        free_with_floor += usize::from(f);
+    }
+    assert!(
+        refused_only_with_floor > 0 && free_with_floor > 0,
+        "{refused_only_with_floor} {free_with_floor}"
+    );
+    // Plans made with the floor re-check clean under the same floor.
+    let start: Se2<Global, Object> = pose(1.5, 1.5, 0.0);
+    let goal: Se2<Global, Object> = pose(6.5, 1.5, 0.0);
+    let plan = floored
+        .plan(start, None, goal, &mut rng_from_seed(3))
+        .unwrap();
+    let verify = VerifyConfig::from(&floor_cfg);
+    assert_eq!(verify.outcome_floor_std, floor_cfg.outcome_floor_std);
+    let violations = check_plan(&map, &lib, &plan, &start, None, &goal, false, &verify);
+    assert!(violations.is_empty(), "{violations:?}");
+    for bad in [[-0.01, 0.0, 0.0], [0.0, f64::NAN, 0.0]] {
+        let cfg = ExpRrtConfig {
+            outcome_floor_std: bad,
+            ..ExpRrtConfig::default()
+        };
+        let err = ExpRrtPlanner::new(&lib, &map, cfg).unwrap_err();
+        assert!(err.to_string().contains("outcome_floor_std"), "{err}");
+    }
+}
