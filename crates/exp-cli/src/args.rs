@@ -25,10 +25,33 @@ pub fn parse_pose<A, B>(s: &str) -> Result<Se2<A, B>, String> {
     Se2::from_array(v).map_err(|e| e.to_string())
 }
 
+/// Parses the path of an SVG picture, which gets a PNG of the same name beside it: a
+/// `.png` path would have the PNG overwrite the SVG, so it is refused.
+pub fn parse_svg_path(s: &str) -> Result<std::path::PathBuf, String> {
+    let path = std::path::PathBuf::from(s);
+    if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+    {
+        return Err(format!(
+            "`{s}` ends in .png: give the SVG's path (for example picture.svg); the PNG is \
+             written beside it"
+        ));
+    }
+    Ok(path)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use exp_core::{Global, Object};
+
+    #[test]
+    fn an_svg_path_may_not_be_the_png_beside_it() {
+        assert!(parse_svg_path("out/plan.svg").is_ok());
+        assert!(parse_svg_path("plan").is_ok());
+        assert!(parse_svg_path("plan.PNG").unwrap_err().contains(".png"));
+    }
 
     #[test]
     fn poses_parse_and_bad_ones_are_named() {

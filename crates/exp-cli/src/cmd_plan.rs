@@ -9,11 +9,15 @@ use exp_core::{Global, Map, Object, Robot, Se2};
 use exp_rrt::{ExpRrtConfig, ExpRrtPlanner, PlanError, PlanReport};
 use serde_json::{Value, json};
 
-use crate::args::parse_pose;
+use crate::args::{parse_pose, parse_svg_path};
 
 /// Plan a push sequence that takes the object from `--start` into the goal region.
 ///
 /// Example: `exp plan --library chair.mcap --map fixtures/maps/office.toml --start 2,2,0 --goal 12,12,1.57 --json --svg plan.svg`
+///
+/// It plans with the planner's own defaults (the paper's settings); `exp run` plans with
+/// the evaluation's settings, which also widen the checked outcome spread by the monitoring
+/// floor, so its plans can differ from these.
 ///
 /// A start or goal outside the map or in collision is an error (exit code 1) and no search is
 /// run. A search that ends without a plan is not an error: it prints `found: false` with the
@@ -49,7 +53,7 @@ pub struct PlanArgs {
     json: bool,
     /// Draw the map, the search tree and the plan (ghost footprints, 2-sigma outcome
     /// ellipses, the robot's pushes and transits) to this SVG file, and a PNG beside it.
-    #[arg(long, value_name = "OUT")]
+    #[arg(long, value_name = "OUT", value_parser = parse_svg_path)]
     svg: Option<PathBuf>,
 }
 

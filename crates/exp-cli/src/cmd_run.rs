@@ -9,7 +9,7 @@ use exp_core::{Global, Map, Object, Se2};
 use exp_lab::run::{RunOptions, RunOutcome};
 use exp_sim::ObjectSpec;
 
-use crate::args::parse_pose;
+use crate::args::{parse_pose, parse_svg_path};
 
 /// Plan with Exp-RRT and execute in the simulator, re-planning when the object strays.
 ///
@@ -39,7 +39,7 @@ pub struct RunArgs {
     #[arg(long)]
     json: bool,
     /// Draw the run (SVG, plus a PNG beside it).
-    #[arg(long)]
+    #[arg(long, value_parser = parse_svg_path)]
     svg: Option<PathBuf>,
     /// Record the run as an MCAP log for Foxglove and `exp import`.
     #[arg(long)]

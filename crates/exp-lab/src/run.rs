@@ -44,8 +44,8 @@ pub struct RunOptions {
     /// while the filter took away whole push directions of the stool and the tray cart in
     /// the open as well. `bench eval --variants with-variance-filter` measures it on.
     /// And the sigma points of the outcome widened by execution's monitoring floor
-    /// (`outcome_floor_std` = [`ExecuteConfig::floor_std`], 5 cm and 5 degrees), so that a
-    /// push is planned only where every outcome monitoring accepts is checked: executed
+    /// (`outcome_floor_std` = [`ExecuteConfig::floor_std`], 5 cm and 5 degrees), so that the
+    /// 7 sigma points checked span the distribution monitoring tests against: executed
     /// pushes land 2-5 times their learned standard deviations from the learned means
     /// (each trial's world has its own friction; the robot's approach its own alignment
     /// error). Measured side by side on the 240 pairs: without it 73.3% success and 64

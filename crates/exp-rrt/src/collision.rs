@@ -8,7 +8,7 @@
 //! query's grid cells are tested, each at most once per query.
 //!
 //! The clearance field ([`MapChecker::clearance_lower_bound`]) holds, for every cell of a
-//! 4 cm grid, a lower bound on the distance from any point of the cell to the nearest
+//! 4 cm grid (coarser on maps over 80 m x 80 m), a lower bound on the distance from any point of the cell to the nearest
 //! obstacle: the Euclidean distance transform of the cells an obstacle touches, less the
 //! two half-diagonals that separate a point from its cell's centre and an obstacle from
 //! its cell's centre. A footprint whose bounding disc lies inside that bound touches no
@@ -23,8 +23,14 @@ use exp_core::{Footprint, Map, shapes_intersect};
 
 /// Broad-phase cell size, metres: about the size of the footprints queried.
 const CELL_M: f64 = 0.5;
-/// Clearance field cell size, metres.
+/// Clearance field cell size, metres (coarser on maps so large that the grid would hold
+/// more than [`FIELD_MAX_CELLS`]).
 const FIELD_CELL_M: f64 = 0.04;
+/// What a clearance bound must exceed a radius by to count, metres: far above the
+/// rounding of the bound and of parry2d's tests, so that touching still counts.
+const FIELD_MARGIN_M: f64 = 1e-6;
+/// Largest clearance field: 4 million cells (16 MB), a 80 m x 80 m map at 4 cm.
+const FIELD_MAX_CELLS: f64 = 4.0e6;
 
 /// A footprint ready for repeated queries: its parry2d shape and bounding radius.
 #[derive(Clone)]
@@ -203,7 +209,7 @@ impl MapChecker {
                 return true;
             }
         }
-        if self.field.lower_bound(t.x, t.y) > r {
+        if self.field.lower_bound(t.x, t.y) > r + FIELD_MARGIN_M {
             return false;
         }
         self.any_overlapping(&disc, |o| {
@@ -223,7 +229,7 @@ impl MapChecker {
         for _ in 0..64 {
             let p = if len > 0.0 { a + ab * (s / len) } else { *a };
             // Every point within `step` of `p` is farther than `radius` from obstacles.
-            let step = self.field.lower_bound(p.x, p.y) - radius - 1e-6;
+            let step = self.field.lower_bound(p.x, p.y) - radius - FIELD_MARGIN_M;
             if step < MIN_STEP_M {
                 return false;
             }
@@ -236,8 +242,9 @@ impl MapChecker {
     }
 
     /// A lower bound on the distance from `(x, y)` to the nearest obstacle, metres (the map
-    /// bounds are not obstacles here): 0 on and near obstacles and outside the bounds. See
-    /// the [module docs](self).
+    /// bounds are not obstacles here): 0 on and near obstacles and outside the field's grid
+    /// (which covers the bounds and may reach one cell beyond). See the
+    /// [module docs](self).
     #[must_use]
     pub fn clearance_lower_bound(&self, x: f64, y: f64) -> f64 {
         self.field.lower_bound(x, y)
@@ -260,7 +267,7 @@ impl MapChecker {
         .fold(0.0_f64, f64::max);
         let t = iso.translation.vector;
         let r = placed.radius;
-        if self.field.lower_bound(t.x, t.y) > r {
+        if self.field.lower_bound(t.x, t.y) > r + FIELD_MARGIN_M {
             return depth;
         }
         let disc = Aabb::new(Point2::new(t.x - r, t.y - r), Point2::new(t.x + r, t.y + r));
@@ -307,6 +314,7 @@ impl MapChecker {
 /// [module docs](self)).
 struct ClearanceField {
     origin: [f64; 2],
+    cell_m: f64,
     nx: usize,
     ny: usize,
     /// Per cell, metres, rounded down.
@@ -315,7 +323,8 @@ struct ClearanceField {
 
 impl ClearanceField {
     fn new(min: [f64; 2], max: [f64; 2], obstacles: &[ObstacleShape]) -> Self {
-        let h = FIELD_CELL_M;
+        let area = (max[0] - min[0]) * (max[1] - min[1]);
+        let h = FIELD_CELL_M.max((area / FIELD_MAX_CELLS).sqrt());
         let nx = (((max[0] - min[0]) / h).ceil() as usize).max(1);
         let ny = (((max[1] - min[1]) / h).ceil() as usize).max(1);
         // Cells any obstacle touches (a closed cell box overlapping the shape).
@@ -368,6 +377,7 @@ impl ClearanceField {
             .collect();
         Self {
             origin: min,
+            cell_m: h,
             nx,
             ny,
             lower,
@@ -375,8 +385,8 @@ impl ClearanceField {
     }
 
     fn lower_bound(&self, x: f64, y: f64) -> f64 {
-        let cx = (x - self.origin[0]) / FIELD_CELL_M;
-        let cy = (y - self.origin[1]) / FIELD_CELL_M;
+        let cx = (x - self.origin[0]) / self.cell_m;
+        let cy = (y - self.origin[1]) / self.cell_m;
         // Outside the grid (or NaN): no bound.
         if !(cx >= 0.0 && cy >= 0.0) {
             return 0.0;
@@ -535,7 +545,39 @@ pub fn segment_signed_depth(
 mod tests {
     use proptest::prelude::*;
 
-    use super::squared_distance_transform;
+    use super::{FIELD_MAX_CELLS, MapChecker, squared_distance_transform};
+
+    /// A 2 km map gets a coarser field, not 2.5 billion cells, and its bound stays below
+    /// the true distance.
+    #[test]
+    fn a_huge_map_gets_a_coarser_field() {
+        let map = exp_core::Map::from_toml_str(
+            "name = \"huge\"\n[bounds]\nmin = [0.0, 0.0]\nmax = [2000.0, 2000.0]\n\
+             [[obstacles]]\nkind = \"circle\"\ncenter = [1000.0, 1000.0]\nradius = 1.0\n",
+        )
+        .unwrap();
+        let checker = MapChecker::new(&map);
+        let f = &checker.field;
+        assert!(
+            (f.nx * f.ny) as f64 <= FIELD_MAX_CELLS * 1.01,
+            "{} x {}",
+            f.nx,
+            f.ny
+        );
+        for (x, y) in [
+            (1003.0, 1000.0),
+            (1000.0, 1010.0),
+            (10.0, 10.0),
+            (1001.5, 1001.5),
+        ] {
+            let exact = ((x - 1000.0_f64).hypot(y - 1000.0) - 1.0).max(0.0);
+            let bound = checker.clearance_lower_bound(x, y);
+            assert!(
+                bound <= exact && bound >= exact - 4.0 * f.cell_m,
+                "{bound} vs {exact}"
+            );
+        }
+    }
 
     proptest! {
         /// The linear-time transform equals the brute-force minimum over occupied cells.

@@ -143,8 +143,10 @@ pub struct ExpRrtConfig {
     /// land 2-5 times farther from their learned means than the learned standard
     /// deviations, because each trial's world has its own friction and the robot's approach
     /// its own alignment error. Set it to what execution's monitoring assumes
-    /// (`exp_behave::execute::ExecuteConfig::floor_std`) so that planning checks what
-    /// monitoring accepts. The plan's steps keep the learned distribution.
+    /// (`exp_behave::execute::ExecuteConfig::floor_std`) so that the sigma points checked
+    /// span the distribution monitoring tests against. Added in the global frame, after the
+    /// outcome is rotated onto the push's start (as monitoring adds it). The plan's steps
+    /// keep the learned distribution.
     pub outcome_floor_std: [f64; 3],
     /// Check the object at the 7 sigma points (default); `false` checks the mean only
     /// (an ablation).
@@ -385,8 +387,6 @@ struct Primitive {
     id: u32,
     mean: Se2<Stationary, Object>,
     outcome: PoseGaussian<Stationary, Object>,
-    /// `outcome` with [`ExpRrtConfig::outcome_floor_std`] added: what the sigma points check.
-    checked: PoseGaussian<Stationary, Object>,
     object_path: Vec<Se2<Stationary, Object>>,
     robot_path: Vec<Se2<Stationary, Robot>>,
     object_sweep: Vec<Isometry2<f64>>,
@@ -1045,7 +1045,11 @@ impl ExpRrtPlanner {
             return PushVerdict::MeanCollides;
         }
         if self.config.check_sigma_points {
-            let expected = prim.checked.transformed(g_s);
+            // Widened in the global frame, as verify and execution's monitoring widen it.
+            let expected = outcome_floored(
+                &prim.outcome.transformed(g_s),
+                &self.config.outcome_floor_std,
+            );
             for (k, sp) in expected.sigma_points(self.config.sigma)[1..]
                 .iter()
                 .enumerate()
@@ -1127,6 +1131,7 @@ impl Primitive {
         // The sigma points of the projected distribution lie within c = sqrt((3 + kappa)
         // lambda_max) of the mean in position and in angle, whatever the frame, so their
         // footprints lie within radius + c (1 + radius) of the mean position.
+        // The widened covariance's largest eigenvalue, which no rotation changes.
         let checked = outcome_floored(&outcome, &config.outcome_floor_std);
         let lambda_max = SymmetricEigen::new(*checked.covariance())
             .eigenvalues
@@ -1142,7 +1147,6 @@ impl Primitive {
             id: e.id,
             mean,
             outcome,
-            checked,
             object_path,
             robot_path,
             object_sweep,

@@ -118,7 +118,9 @@ pub struct ObjectObstacle<'a> {
     /// Where it stands.
     pub iso: Isometry2<f64>,
     /// The deepest signed depth accepted, metres: positive is an overlap, negative a
-    /// clearance that must be kept (see [`segment_signed_depth`]).
+    /// clearance that must be kept (see [`segment_signed_depth`]). A clearance is enforced
+    /// exactly, so it should not exceed `prediction_m` (as [`DiscSpace::for_transit`]
+    /// guarantees).
     pub allowed_penetration_m: f64,
     /// How far beyond contact the depth query looks, metres (at least the clearance).
     pub prediction_m: f64,

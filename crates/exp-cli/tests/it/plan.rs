@@ -199,7 +199,7 @@ fn svg_draws_the_plan_and_the_search_tree() {
     ] {
         assert!(text.contains(label), "no {label:?} in the picture");
     }
-    // One ghost footprint per push at least: the plan's steps are drawn.
+    // One outcome ellipse per push at least: the plan's steps are drawn.
     let pushes = stdout
         .split_whitespace()
         .nth(1)
@@ -211,4 +211,15 @@ fn svg_draws_the_plan_and_the_search_tree() {
     );
     let png = std::fs::read(svg.with_extension("png")).unwrap();
     assert_eq!(&png[1..4], b"PNG");
+    // A .png path would have the PNG overwrite the SVG: refused before planning.
+    exp()
+        .args(["plan", "--library"])
+        .arg(library())
+        .arg("--map")
+        .arg(maps().join("office.toml"))
+        .args(["--start", &start, "--goal", &goal, "--svg"])
+        .arg(dir.path().join("plan.png"))
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("ends in .png"));
 }

@@ -190,7 +190,7 @@ proptest! {
             Ok(None) => -prediction,
             Err(_) => f64::INFINITY,
         };
-        // GJK and GJK-EPA agree to their tolerance, about a nanometre.
-        prop_assert!((got - want).abs() <= 1e-7, "{} against {} for {:?}-{:?} r {}", got, want, a, b, r);
+        // GJK and GJK-EPA agree to their tolerances (relative, ~5e-8 of the distances).
+        prop_assert!((got - want).abs() <= 1e-6, "{} against {} for {:?}-{:?} r {}", got, want, a, b, r);
     }
 }
