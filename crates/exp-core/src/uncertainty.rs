@@ -139,6 +139,23 @@ impl<A, B> PoseGaussian<A, B> {
         &self.covariance
     }
 
+    /// The same distribution with independent spreads added in quadrature: `std` is
+    /// `(x m, y m, theta rad)` and the covariance gains `diag(std^2)`. As
+    /// [`PoseGaussian::with_floor`] with a diagonal floor, but with no eigen-decomposition to
+    /// check it (for hot loops). A negative or non-finite entry is an error.
+    pub fn with_added_std(&self, std: &[f64; 3]) -> Result<Self> {
+        if let Some(v) = std.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
+            return Err(Error::BadCovariance {
+                reason: format!("an added standard deviation is {v}"),
+            });
+        }
+        let mut covariance = self.covariance;
+        for (i, v) in std.iter().enumerate() {
+            covariance[(i, i)] += v * v;
+        }
+        Ok(Self::new_unchecked(self.mean, covariance))
+    }
+
     /// The same distribution with `floor` added to the covariance (for example sensor noise).
     pub fn with_floor(&self, floor: &Matrix3<f64>) -> Result<Self> {
         check_covariance(floor)?;

@@ -1167,12 +1167,7 @@ pub(crate) fn outcome_floored<A, B>(
     if floor_std.iter().all(|v| *v == 0.0) {
         return *outcome;
     }
-    let floor = exp_core::na::Matrix3::from_diagonal(&exp_core::na::Vector3::new(
-        floor_std[0] * floor_std[0],
-        floor_std[1] * floor_std[1],
-        floor_std[2] * floor_std[2],
-    ));
-    outcome.with_floor(&floor).unwrap_or(*outcome)
+    outcome.with_added_std(floor_std).unwrap_or(*outcome)
 }
 
 /// A push's object and robot poses in its stationary frame.

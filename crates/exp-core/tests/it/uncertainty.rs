@@ -201,3 +201,21 @@ fn ellipse_axes() {
     assert!(e.angle.sin().abs() < 1e-12);
     assert_eq!(e.center, [2.0, 3.0]);
 }
+
+#[test]
+fn added_standard_deviations_equal_a_diagonal_floor() {
+    let cov = Matrix3::new(0.01, 0.002, 0.0, 0.002, 0.02, 0.001, 0.0, 0.001, 0.03);
+    let g = exp_core::PoseGaussian::<exp_core::Global, exp_core::Object>::new(
+        exp_core::Se2::new(1.0, 2.0, 0.5).unwrap(),
+        cov,
+    )
+    .unwrap();
+    let std = [0.05, 0.04, 0.08];
+    let floor = Matrix3::from_diagonal(&Vector3::new(0.05 * 0.05, 0.04 * 0.04, 0.08 * 0.08));
+    let a = g.with_added_std(&std).unwrap();
+    let b = g.with_floor(&floor).unwrap();
+    assert_eq!(a.covariance(), b.covariance());
+    assert_eq!(a.mean_vector(), g.mean_vector());
+    assert!(g.with_added_std(&[0.0, -0.01, 0.0]).is_err());
+    assert!(g.with_added_std(&[f64::NAN, 0.0, 0.0]).is_err());
+}
