@@ -45,15 +45,21 @@ fn exp() -> Command {
     Command::cargo_bin("exp").unwrap()
 }
 
+/// `exp plan --library <the synthetic library> --map <map>`, for the remaining arguments.
+fn plan_on(map: impl AsRef<std::ffi::OsStr>) -> Command {
+    let mut cmd = exp();
+    cmd.args(["plan", "--library"])
+        .arg(library())
+        .arg("--map")
+        .arg(map);
+    cmd
+}
+
 #[test]
 fn plans_on_a_shipped_map_as_json() {
     let (start, goal) = problem("hall.toml");
     let args = ["--start", &start, "--goal", &goal, "--seed", "3", "--json"];
-    let out = exp()
-        .args(["plan", "--library"])
-        .arg(library())
-        .arg("--map")
-        .arg(maps().join("hall.toml"))
+    let out = plan_on(maps().join("hall.toml"))
         .args(args)
         .output()
         .unwrap();
@@ -84,11 +90,7 @@ fn plans_on_a_shipped_map_as_json() {
     let g: Vec<f64> = goal.split(',').map(|v| v.parse().unwrap()).collect();
     assert!((end[0] - g[0]).hypot(end[1] - g[1]) <= 0.2);
     // Same seed, same plan.
-    let again = exp()
-        .args(["plan", "--library"])
-        .arg(library())
-        .arg("--map")
-        .arg(maps().join("hall.toml"))
+    let again = plan_on(maps().join("hall.toml"))
         .args(args)
         .output()
         .unwrap();
@@ -105,11 +107,7 @@ fn start_or_goal_in_collision_or_outside_is_a_clear_error() {
         ("1.5,6.5,0", "20,5,0", "outside the map bounds"),
         ("1.5,6.5,0", "3.2,3.0,0", "object goal"),
     ] {
-        exp()
-            .args(["plan", "--library"])
-            .arg(library())
-            .arg("--map")
-            .arg(&office)
+        plan_on(&office)
             .args(["--start", start, "--goal", goal, "--json"])
             .assert()
             .failure()
@@ -122,11 +120,7 @@ fn start_or_goal_in_collision_or_outside_is_a_clear_error() {
 fn an_unreachable_goal_reports_not_found() {
     // A tiny node budget: the search stops at the limit and says so.
     let (start, goal) = problem("maze.toml");
-    let out = exp()
-        .args(["plan", "--library"])
-        .arg(library())
-        .arg("--map")
-        .arg(maps().join("maze.toml"))
+    let out = plan_on(maps().join("maze.toml"))
         .args([
             "--start",
             &start,
@@ -172,11 +166,7 @@ fn svg_draws_the_plan_and_the_search_tree() {
     let (start, goal) = problem("office.toml");
     let dir = tempfile::tempdir().unwrap();
     let svg = dir.path().join("plan.svg");
-    let out = exp()
-        .args(["plan", "--library"])
-        .arg(library())
-        .arg("--map")
-        .arg(maps().join("office.toml"))
+    let out = plan_on(maps().join("office.toml"))
         .args(["--start", &start, "--goal", &goal, "--seed", "1", "--svg"])
         .arg(&svg)
         .output()
@@ -212,11 +202,7 @@ fn svg_draws_the_plan_and_the_search_tree() {
     let png = std::fs::read(svg.with_extension("png")).unwrap();
     assert_eq!(&png[1..4], b"PNG");
     // A .png path would have the PNG overwrite the SVG: refused before planning.
-    exp()
-        .args(["plan", "--library"])
-        .arg(library())
-        .arg("--map")
-        .arg(maps().join("office.toml"))
+    plan_on(maps().join("office.toml"))
         .args(["--start", &start, "--goal", &goal, "--svg"])
         .arg(dir.path().join("plan.png"))
         .assert()
