@@ -4,3 +4,18 @@
 mod plan;
 mod run;
 mod store;
+
+/// Asserts that a command succeeded, showing its stderr if not.
+pub(crate) fn assert_success(out: &std::process::Output) {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// Asserts that a command succeeded (showing its stderr if not) and parses its JSON stdout.
+pub(crate) fn success_json(out: &std::process::Output) -> serde_json::Value {
+    assert_success(out);
+    serde_json::from_slice(&out.stdout).expect("the command prints JSON")
+}

@@ -5,6 +5,8 @@ use std::path::{Path, PathBuf};
 use assert_cmd::Command;
 use predicates::prelude::*;
 
+use crate::{assert_success, success_json};
+
 fn maps() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/maps")
 }
@@ -63,12 +65,7 @@ fn plans_on_a_shipped_map_as_json() {
         .args(args)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = success_json(&out);
     assert_eq!(v["found"], true);
     assert!(v["nodes"].as_u64().unwrap() >= 2);
     assert!(v["plan_time_ms"].as_f64().unwrap() >= v["search_time_ms"].as_f64().unwrap());
@@ -132,12 +129,7 @@ fn an_unreachable_goal_reports_not_found() {
         ])
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = success_json(&out);
     assert_eq!(v["found"], false);
     assert_eq!(v["nodes"], 5);
     assert!(v["failure"].as_str().unwrap().contains("limit"));
@@ -171,11 +163,7 @@ fn svg_draws_the_plan_and_the_search_tree() {
         .arg(&svg)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("picture: "), "{stdout}");
     let text = std::fs::read_to_string(&svg).unwrap();

@@ -6,6 +6,8 @@ use std::sync::OnceLock;
 use assert_cmd::Command;
 use predicates::prelude::*;
 
+use crate::{assert_success, success_json};
+
 fn exp() -> Command {
     Command::cargo_bin("exp").expect("the exp binary is built for the tests")
 }
@@ -80,16 +82,6 @@ fn import(log: &Path, out: &Path) -> Command {
     ]);
     c.args(["--object", "chair", "--json", "--out"]).arg(out);
     c
-}
-
-/// Asserts that a command succeeded (showing its stderr if not) and parses its JSON stdout.
-fn success_json(out: &std::process::Output) -> serde_json::Value {
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("the command prints JSON")
 }
 
 fn run_args(library: &Path, map: &Path, start: &str, goal: &str) -> Vec<String> {
@@ -384,11 +376,7 @@ fn sim_push_and_bench_print_their_json() {
     );
     let lib = tmp().join("push-lib.mcap");
     let out = import(&rec, &lib).output().expect("run exp import");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out);
     assert_eq!(
         exp_store::load_library(&lib)
             .expect("library")
