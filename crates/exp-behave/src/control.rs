@@ -20,9 +20,25 @@ pub struct DriveConfig {
     /// Heading tolerance at the final waypoint, radians.
     pub yaw_tol_rad: f64,
     /// Tolerance at intermediate waypoints, metres (they are passed, not stopped at).
+    /// Default 0.01: the robot heads for the next waypoint from wherever it passed this
+    /// one, so this is how far it may run beside the planned segment, and it must stay well
+    /// under the transit's clearance from the obstacles (3 cm by default).
     pub waypoint_tol_m: f64,
     /// Give up on one waypoint after this long, seconds.
     pub timeout_secs: f64,
+    /// A waypoint whose heading differs from the robot's by more than this, radians, is
+    /// turned to on the spot first, holding position, and then driven to (default 0.1).
+    /// Turning while it drives, the robot's velocity (its servo lags the command and
+    /// limits acceleration in the robot's own frame) swings off the straight segment the
+    /// transit planner checked: measured 7 cm off a 3 m segment turning through 1 rad,
+    /// more than the transit's 3 cm clearance from the furniture. Infinite: turn while
+    /// driving.
+    #[serde(default = "default_turn_in_place")]
+    pub turn_in_place_rad: f64,
+}
+
+fn default_turn_in_place() -> f64 {
+    0.1
 }
 
 impl Default for DriveConfig {
@@ -34,8 +50,9 @@ impl Default for DriveConfig {
             max_yaw_rate: 1.2,
             pos_tol_m: 0.01,
             yaw_tol_rad: 0.02,
-            waypoint_tol_m: 0.03,
+            waypoint_tol_m: 0.01,
             timeout_secs: 30.0,
+            turn_in_place_rad: default_turn_in_place(),
         }
     }
 }
@@ -154,6 +171,27 @@ pub fn follow_path_guarded<W: World, O: Observer + ?Sized>(
     for (i, target) in path.iter().enumerate() {
         let last = i + 1 == path.len();
         let start = world.now_secs();
+        let here = world.observe().robot;
+        if here.angle_to(target) > cfg.turn_in_place_rad {
+            // Turn on the spot first (holding position), then drive straight.
+            let turn = Se2::<Global, Robot>::new_unchecked(here.x(), here.y(), target.theta());
+            loop {
+                let obs = world.observe();
+                if stop(&obs) {
+                    step(world, Action::stop(), cfg.dt_secs, observer)?;
+                    return Ok(Followed::Stopped);
+                }
+                if obs.robot.angle_to(&turn) <= cfg.yaw_tol_rad {
+                    break;
+                }
+                if world.now_secs() - start > cfg.timeout_secs {
+                    step(world, Action::stop(), cfg.dt_secs, observer)?;
+                    return Ok(Followed::TimedOut);
+                }
+                let cmd = pose_command(&obs.robot, &turn, cfg);
+                step(world, cmd, cfg.dt_secs, observer)?;
+            }
+        }
         loop {
             let obs = world.observe();
             if stop(&obs) {

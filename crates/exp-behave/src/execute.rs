@@ -42,7 +42,14 @@ use crate::error::{Error, Result};
 /// distribution lands outside this bound once in a hundred pushes.
 pub const CHI2_3DOF_99: f64 = 11.345;
 
+/// A strict planner whose tree could not grow past this many nodes counts the object as
+/// hemmed in, and the escape planners are tried (see [`ExecuteConfig::escape_planners`]):
+/// the start and at most a few pushes from it, all boxed in.
+const HEMMED_IN_NODES: usize = 5;
+
 /// Settings of execution with monitoring.
+// Each switch is an independent part of the method that an ablation turns off.
+#[allow(clippy::struct_excessive_bools)]
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ExecuteConfig {
     /// Squared-Mahalanobis bound beyond which a push counts as strayed. Default
@@ -118,6 +125,18 @@ pub struct ExecuteConfig {
     /// reaches the first one's start. Default 3.
     #[serde(default = "default_alternatives")]
     pub push_alternatives: usize,
+    /// The last planner given to [`execute`] is an escape (default off): one with looser
+    /// checks (say, sigma points nearer the mean), never used to plan. When the object is
+    /// hemmed in (the tree of the strict planner before it could not grow past a handful
+    /// of nodes: every push from where the object rests is unsafe under the strict
+    /// checks), execution makes one escape push instead of giving up: of the pushes the
+    /// escape planner's checks pass, the one whose mean outcome is farthest from the
+    /// obstacles, then it plans again with the strict planners ([`ReplanReason::Escaped`]).
+    /// An object that strayed next to a wall is moved out of the corner instead of the run
+    /// ending there. The escape should check with the bare footprint (backing off after a
+    /// push is measured with the last planner).
+    #[serde(default)]
+    pub escape: bool,
 }
 
 fn default_alternatives() -> usize {
@@ -155,6 +174,7 @@ impl Default for ExecuteConfig {
             track: true,
             homing_pushes: 2,
             push_alternatives: 3,
+            escape: false,
         }
     }
 }
@@ -214,6 +234,9 @@ pub enum ReplanReason {
     /// next pose, while the object is still on the plan. Also when the robot's arrival
     /// nudged the object to where the chosen push is no longer collision-free.
     PushUnsafe,
+    /// An escape push out of a spot where no push was safe by the strict checks is done
+    /// (see [`ExecuteConfig::escape`]): plan again.
+    Escaped,
 }
 
 /// Something that happened during execution, in order.
@@ -249,6 +272,10 @@ pub enum Event {
         observed: [f64; 3],
         /// Squared Mahalanobis distance of the observation (floored covariance).
         mahalanobis_sq: f64,
+        /// An escape push out of a spot where no push passed the strict checks (checked by
+        /// the escape planner; see [`ExecuteConfig::escape`]).
+        #[serde(default)]
+        escape: bool,
     },
     /// A re-plan was triggered at `object`.
     Replan {
@@ -332,7 +359,8 @@ fn floor_matrix(std: &[f64; 3]) -> Matrix3<f64> {
 /// `planners` are tried in order for every (re-)plan; the one whose plan is being executed
 /// also checks its pushes and plans its transits. (A planner with a padded object
 /// footprint first, the bare footprint as fallback, keeps a clearance where there is room
-/// and still plans out of tight spots.) `library` must be the library they were built from; with `cfg.learn` every
+/// and still plans out of tight spots.) With [`ExecuteConfig::escape`] the last of them only
+/// checks escape pushes for an object hemmed in. `library` must be the library they were built from; with `cfg.learn` every
 /// executed push's outcome (relative to where the object actually started) is folded into
 /// its experience's statistics. Every control tick is reported to `observer`.
 // One loop over plans and their steps, with labelled `continue`s for the re-plans; the tests
@@ -366,10 +394,55 @@ pub fn execute<W: World, O: Observer + ?Sized>(
         }
         step_clear_if_stuck(world, planners, cfg, observer)?;
         let obs = world.observe();
-        let Some((plan, planner, with_transit)) =
-            timed_plan(planners, &obs, &goal, transit_required, rng, &mut report)
-        else {
-            break;
+        let (strict, escape) = match planners.split_last() {
+            Some((last, rest)) if cfg.escape && !rest.is_empty() => (rest, Some(*last)),
+            _ => (planners, None),
+        };
+        let mut hemmed_in = false;
+        let Some((plan, planner, with_transit)) = timed_plan(
+            strict,
+            &obs,
+            &goal,
+            transit_required,
+            rng,
+            &mut report,
+            &mut hemmed_in,
+        ) else {
+            let Some(escape) = escape.filter(|_| hemmed_in && cfg.monitor) else {
+                break;
+            };
+            let reason = match escape_push(world, escape, library, &goal, cfg, rng, observer)? {
+                None => break,
+                Some((chosen, PushOutcome::Pushed { start, after })) => {
+                    report.pushes += 1;
+                    record_push(
+                        &mut report,
+                        library,
+                        chosen,
+                        &start,
+                        &after,
+                        None,
+                        &floor,
+                        cfg,
+                    )?;
+                    if at_goal(&after.object) {
+                        report.failure = None;
+                        report.success = true;
+                        break;
+                    }
+                    ReplanReason::Escaped
+                }
+                Some((_, PushOutcome::Disturbed)) => ReplanReason::Disturbed,
+                Some((_, PushOutcome::Unsafe)) => ReplanReason::PushUnsafe,
+                Some((_, PushOutcome::TransitFailed | PushOutcome::NoTransit)) => {
+                    ReplanReason::TransitBlocked
+                }
+            };
+            report.failure = None;
+            if !note_replan(&mut report, reason, &world.observe(), cfg) {
+                break;
+            }
+            continue 'replan;
         };
 
         // The plan's object poses: where each step starts, then where the last one ends.
@@ -475,20 +548,16 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             }
             transit_required = false;
 
-            let (own, d2) = push_test(library, chosen, &start, &after, &floor)?;
-            // Learning while working, after the test (which must not see this outcome).
-            if cfg.learn {
-                learn_outcome(library, chosen, &start, &after.object);
-            }
-            report.events.push(Event::Pushed {
-                time_secs: after.time_secs,
-                experience: chosen,
-                object_start: start.to_array(),
-                expected: own.mean().to_array(),
-                planned: target.to_array(),
-                observed: after.object.to_array(),
-                mahalanobis_sq: d2,
-            });
+            let d2 = record_push(
+                &mut report,
+                library,
+                chosen,
+                &start,
+                &after,
+                Some(&target),
+                &floor,
+                cfg,
+            )?;
             if at_goal(&after.object) {
                 report.success = true;
                 break 'replan;
@@ -576,16 +645,14 @@ fn push_once<W: World, O: Observer + ?Sized>(
         } else {
             &cfg.drive
         };
-        let before_leg = world.observe().object;
         tracing::debug!(
             leg = i,
             time_secs = world.observe().time_secs,
+            waypoints = ?leg.iter().map(Se2::to_array).collect::<Vec<_>>(),
             "transit leg"
         );
-        // With monitoring, a transit that moves the object stops at once: driving on would
-        // shove it, perhaps into the furniture.
-        // Three ticks in a row beyond the bound, so that one noisy observation does not
-        // stop it.
+        // With monitoring, a transit that moves the object (three ticks in a row beyond the
+        // bound: not one noisy observation) stops at once, before it shoves it anywhere.
         let mut beyond = 0_u32;
         let moved = |o: &exp_core::Observation| {
             let off = o.object.distance(&now.object) > cfg.disturbance_m
@@ -593,12 +660,13 @@ fn push_once<W: World, O: Observer + ?Sized>(
             beyond = if off { beyond + 1 } else { 0 };
             cfg.monitor && beyond >= 3
         };
-        let followed =
-            follow_path_guarded(world, leg, drive, observer, moved).map_err(Error::world)?;
+        let turn_at_start = i > 0 || planner.robot_clear_of_object(&now.robot, &now.object);
+        let followed = follow_leg(world, leg, drive, turn_at_start, observer, moved);
+        let followed = followed.map_err(Error::world)?;
         tracing::debug!(
             leg = i,
             waypoints = leg.len(),
-            moved_m = world.observe().object.distance(&before_leg),
+            moved_m = world.observe().object.distance(&now.object),
             "transit leg done"
         );
         if followed == Followed::Stopped {
@@ -653,6 +721,31 @@ fn push_once<W: World, O: Observer + ?Sized>(
     Ok(PushOutcome::Pushed { start, after })
 }
 
+/// Follows one transit leg. Turning on the spot sweeps the robot's corners out to its
+/// bounding disc: without `turn_at_start` (the disc is not clear of the object, just after a
+/// push where backing off stopped short of the furniture behind) the first segment turns
+/// while it drives away, and the rest turns on the spot as `drive` says.
+fn follow_leg<W: World, O: Observer + ?Sized>(
+    world: &mut W,
+    leg: &[Se2<Global, Robot>],
+    drive: &DriveConfig,
+    turn_at_start: bool,
+    observer: &mut O,
+    mut moved: impl FnMut(&exp_core::Observation) -> bool,
+) -> std::result::Result<Followed, W::Error> {
+    if turn_at_start || leg.len() < 2 {
+        return follow_path_guarded(world, leg, drive, observer, moved);
+    }
+    let away = DriveConfig {
+        turn_in_place_rad: f64::INFINITY,
+        ..*drive
+    };
+    match follow_path_guarded(world, &leg[..2], &away, observer, &mut moved)? {
+        Followed::Reached => follow_path_guarded(world, &leg[1..], drive, observer, &mut moved),
+        other => Ok(other),
+    }
+}
+
 /// After a push the robot stands against the object: it backs off along the way it came
 /// (see [`backoff_distance`]) so that planning and the next transit do not start (and
 /// slide) in contact.
@@ -691,7 +784,8 @@ fn back_off<W: World, O: Observer + ?Sized>(
 /// more) until its disc has the transit's clearance from the object, so that the next
 /// transit keeps that clearance all the way instead of grazing the object, turning, from
 /// where the push left it; but only as far as the way behind the robot is clear (2 cm
-/// steps): reversing blindly into a wall would be a collision.
+/// steps, keeping [`BACKOFF_MARGIN_M`] from the obstacles): reversing blindly into a wall
+/// would be a collision.
 fn backoff_distance(
     planner: &ExpRrtPlanner,
     here: &exp_core::Observation,
@@ -706,12 +800,23 @@ fn backoff_distance(
         .find(|&d| planner.robot_clear_of_object(&back(d), &here.object))
         .unwrap_or(cfg.backoff_m + 0.3);
     let n = (wanted / 0.02).ceil().max(1.0) as usize;
+    // The robot coasts on a little after the last command: it keeps a margin from the
+    // obstacles behind it, or what it has if that is less.
+    let margin = |d: f64| planner.robot_clearance(&back(d), BACKOFF_MARGIN_M);
+    let needed = margin(0.0) - 1e-9;
     (1..=n)
         .map(|j| wanted * j as f64 / n as f64)
-        .take_while(|&d| planner.check_robot_pose(&back(d), &here.object).is_ok())
+        .take_while(|&d| {
+            planner.check_robot_pose(&back(d), &here.object).is_ok() && margin(d) >= needed
+        })
         .last()
         .unwrap_or(0.0)
 }
+
+/// The clearance from the obstacles that the robot's footprint keeps when it backs off
+/// after a push (or does not lose, if it has less), metres: the robot coasts a centimetre
+/// or two past its last command.
+const BACKOFF_MARGIN_M: f64 = 0.03;
 
 /// What [`push_once`] did.
 enum PushOutcome {
@@ -837,6 +942,92 @@ fn choose_pushes(
         .collect()
 }
 
+/// How far from the obstacles an escape push's mean outcome counts as clear, metres: among
+/// pushes that get the object at least this far, the one ending nearest the goal wins.
+const ESCAPE_CLEARANCE_M: f64 = 0.5;
+
+/// One push out of a spot where no push passes the strict checks (see
+/// [`ExecuteConfig::escape`]): of the pushes `escape`'s checks pass from where the object
+/// rests, the one whose mean outcome is farthest from the obstacles (up to
+/// [`ESCAPE_CLEARANCE_M`]; then nearest the goal), trying the next
+/// ([`ExecuteConfig::push_alternatives`] in all) when no transit reaches its start.
+/// `None`: no push passes, or no transit reaches any of them, and nothing moved.
+fn escape_push<W: World, O: Observer + ?Sized>(
+    world: &mut W,
+    escape: &ExpRrtPlanner,
+    library: &Library,
+    goal: &Se2<Global, Object>,
+    cfg: &ExecuteConfig,
+    rng: &mut DetRng,
+    observer: &mut O,
+) -> Result<Option<(u32, PushOutcome)>> {
+    let here = world.observe().object;
+    let mut ranked: Vec<(f64, f64, u32)> = escape
+        .projected_means(&here)
+        .into_iter()
+        .filter(|(id, _)| escape.check_push(*id, &here) == Some(true))
+        .map(|(id, mean)| {
+            (
+                escape.object_clearance(&mean, ESCAPE_CLEARANCE_M),
+                mean.distance(goal),
+                id,
+            )
+        })
+        .collect();
+    ranked.sort_by(|a, b| {
+        b.0.total_cmp(&a.0)
+            .then(a.1.total_cmp(&b.1))
+            .then(a.2.cmp(&b.2))
+    });
+    for &(clearance, _, id) in ranked.iter().take(cfg.push_alternatives.max(1)) {
+        let Some(experience) = library.get(id) else {
+            return Err(Error::Config {
+                reason: format!("the escape planner uses experience {id} which the library lacks"),
+            });
+        };
+        let sequence = experience.sequence.clone();
+        tracing::info!(experience = id, clearance, "escape push");
+        let outcome = push_once(world, escape, escape, id, &sequence, cfg, rng, observer)?;
+        if !matches!(outcome, PushOutcome::NoTransit) {
+            return Ok(Some((id, outcome)));
+        }
+    }
+    Ok(None)
+}
+
+/// Tests an executed push against its own learned outcome (see [`push_test`]), folds it into
+/// the library with learning while working, and records the event; returns the squared
+/// Mahalanobis distance. `target` is the pose the push aimed for; `None` for an escape push
+/// (it aims for its own expected mean).
+#[allow(clippy::too_many_arguments)]
+fn record_push(
+    report: &mut ExecutionReport,
+    library: &mut Library,
+    chosen: u32,
+    start: &Se2<Global, Object>,
+    after: &exp_core::Observation,
+    target: Option<&Se2<Global, Object>>,
+    floor: &Matrix3<f64>,
+    cfg: &ExecuteConfig,
+) -> Result<f64> {
+    let (own, d2) = push_test(library, chosen, start, after, floor)?;
+    // Learning while working, after the test (which must not see this outcome).
+    if cfg.learn {
+        learn_outcome(library, chosen, start, &after.object);
+    }
+    report.events.push(Event::Pushed {
+        time_secs: after.time_secs,
+        experience: chosen,
+        object_start: start.to_array(),
+        expected: own.mean().to_array(),
+        planned: target.copied().unwrap_or_else(|| own.mean()).to_array(),
+        observed: after.object.to_array(),
+        mahalanobis_sq: d2,
+        escape: target.is_none(),
+    });
+    Ok(d2)
+}
+
 /// Whether a push calls for a re-plan (with monitoring on): it strayed from its own outcome
 /// distribution (`d2` beyond the chi-square bound), or the object drifted beyond the drift
 /// bound from the plan's expected pose `planned` (`None`: not tested here; with tracking the
@@ -926,8 +1117,9 @@ fn learn_outcome(
 }
 
 /// Plans from the current observation, logging the time and the event; on failure sets
-/// the report's failure and returns `None`. Returns the plan, the planner that made it and
-/// whether the plan includes the robot's first transit. With `transit_required` a plan
+/// the report's failure and returns `None`, with `hemmed_in` set when the last planner's
+/// tree could not grow past [`HEMMED_IN_NODES`]. Returns the plan, the planner that made it
+/// and whether the plan includes the robot's first transit. With `transit_required` a plan
 /// without the first transit is not accepted.
 fn timed_plan<'p>(
     planners: &[&'p ExpRrtPlanner],
@@ -936,6 +1128,7 @@ fn timed_plan<'p>(
     transit_required: bool,
     rng: &mut DetRng,
     report: &mut ExecutionReport,
+    hemmed_in: &mut bool,
 ) -> Option<(Plan, &'p ExpRrtPlanner, bool)> {
     let started = Instant::now();
     let mut last_error = None;
@@ -980,7 +1173,13 @@ fn timed_plan<'p>(
                 report.plans.push(plan.clone());
                 return Some((plan, planner, with_transit));
             }
-            Err(e) => last_error = Some(plan_error_text(&e)),
+            Err(e) => {
+                *hemmed_in = matches!(
+                    e.search_failure(),
+                    Some(exp_rrt::SearchFailure::Exhausted { nodes }) if nodes <= HEMMED_IN_NODES
+                );
+                last_error = Some(plan_error_text(&e));
+            }
         }
     }
     report.plan_time_ms_total += started.elapsed().as_secs_f64() * 1e3;

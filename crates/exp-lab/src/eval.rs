@@ -47,17 +47,21 @@ pub enum Variant {
     /// Sigma points of the learned outcome as it is, not widened by the monitoring floor
     /// (see [`RunOptions::planner`]).
     NoOutcomeFloor,
+    /// No escape pushes: a run whose object is hemmed in (no push passes the planners'
+    /// checks from where it rests) ends there (see [`RunOptions::escape_sigma`]).
+    NoEscape,
 }
 
 impl Variant {
     /// All variants, full first.
-    pub const ALL: [Variant; 6] = [
+    pub const ALL: [Variant; 7] = [
         Variant::Full,
         Variant::NoSigma,
         Variant::NoReplan,
         Variant::WithVarianceFilter,
         Variant::NoTracking,
         Variant::NoOutcomeFloor,
+        Variant::NoEscape,
     ];
 
     /// The name used in reports.
@@ -70,6 +74,7 @@ impl Variant {
             Variant::WithVarianceFilter => "with-variance-filter",
             Variant::NoTracking => "no-tracking",
             Variant::NoOutcomeFloor => "no-outcome-floor",
+            Variant::NoEscape => "no-escape",
         }
     }
 
@@ -86,6 +91,7 @@ impl Variant {
             }
             Variant::NoTracking => opts.execute.track = false,
             Variant::NoOutcomeFloor => opts.planner.outcome_floor_std = [0.0; 3],
+            Variant::NoEscape => opts.escape_sigma = None,
         }
     }
 }

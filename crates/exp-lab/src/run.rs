@@ -27,6 +27,17 @@ pub struct RunOptions {
     /// Largest Exp-RRT tree with the wide clearance (default 2000): where it finds nothing
     /// quickly, the narrower clearance takes over.
     pub wide_max_nodes: usize,
+    /// Sigma points of the escape checks, used only when the object is hemmed in (no push
+    /// from where it rests passes the planners' checks; see [`ExecuteConfig::escape`]);
+    /// `None`: no escapes, the run ends there. Default: the unscented transform's usual
+    /// points (`kappa = 0`, at sqrt(3) standard deviations, not `planner.sigma`'s 3) of the
+    /// learned outcome widened by the monitoring floor as in `planner`, with the bare
+    /// footprint. An object that strayed next to a wall or a table is moved out by one
+    /// push, the one of those these checks pass that ends farthest from the obstacles.
+    /// Measured side by side on the 240-pair benchmark (see docs/results.md): without the
+    /// floor in the escape checks 75.0% success and 61 collisions, with it 74.6% and 56,
+    /// against 70.4% and 41 without escapes (before the robot's own collisions were fixed).
+    pub escape_sigma: Option<exp_core::SigmaParams>,
     /// The simulator.
     pub sim: SimConfig,
     /// The planner. Default: the paper's settings but at most 12,000 nodes per plan
@@ -66,6 +77,7 @@ impl Default for RunOptions {
             wide_clearance_m: 0.15,
             wide_max_nodes: 2000,
             min_keep_fraction: Some(0.5),
+            escape_sigma: Some(exp_core::SigmaParams { kappa: 0.0 }),
             sim: SimConfig::default(),
             planner: ExpRrtConfig {
                 max_nodes: 12_000,
@@ -413,11 +425,24 @@ pub fn run(
     } else {
         None
     };
+    let escape = opts
+        .escape_sigma
+        .map(|sigma| {
+            let cfg = ExpRrtConfig {
+                sigma,
+                ..planner_cfg
+            };
+            ExpRrtPlanner::new(library, map, cfg)
+        })
+        .transpose()?;
     let planners: Vec<&ExpRrtPlanner> = wide
         .iter()
         .chain(padded.iter())
         .chain(std::iter::once(&planner))
+        .chain(escape.iter())
         .collect();
+    let mut execute_cfg = opts.execute.clone();
+    execute_cfg.escape = escape.is_some();
     check_pose(&planner, "start", &start)?;
     check_pose(&planner, "goal", &goal)?;
     let robot_start = robot_start_near(&planner, map, library, &start, &goal)?;
@@ -440,7 +465,7 @@ pub fn run(
         &planners,
         library,
         goal,
-        &opts.execute,
+        &execute_cfg,
         &mut rng,
         &mut observer,
     )?;

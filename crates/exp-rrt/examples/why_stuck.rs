@@ -4,12 +4,15 @@
 //!
 //! ```sh
 //! cargo run --release -p exp-rrt --example why_stuck -- LIBRARY.mcap MAP.toml x,y,yaw [--all]
-//!     [--keep=F] [--clearance=M]
+//!     [--keep=F] [--clearance=M] [--run [--kappa=K]]
 //! ```
 //!
 //! `--keep` relaxes the variance filter to keep that share of the library, as `exp run`
 //! does (default 0.5); `--clearance` inflates the object's footprint (default 0, the bare
-//! footprint; `exp run` tries 0.15 and 0.03 first).
+//! footprint; `exp run` tries 0.15 and 0.03 first). `--run` checks with the settings `exp
+//! run` plans with instead of the planner's defaults: no variance filter, sigma points at
+//! 3 standard deviations (`kappa = 6`), the outcome widened by (5 cm, 5 cm, 5 deg).
+//! `--run --kappa=0` gives its escape checks.
 
 use std::collections::BTreeMap;
 
@@ -20,7 +23,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let [lib, map, pose, ..] = args.as_slice() else {
         return Err(
-            "usage: LIBRARY.mcap MAP.toml x,y,yaw [--all] [--keep=F] [--clearance=M]".into(),
+            "usage: LIBRARY.mcap MAP.toml x,y,yaw [--all] [--keep=F] [--clearance=M] [--run [--kappa=K]]"
+                .into(),
         );
     };
     let v: Vec<f64> = pose.split(',').map(str::parse).collect::<Result<_, _>>()?;
@@ -41,6 +45,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     config.variance_filter = config
         .variance_filter
         .map(|f| f.relaxed_for(&library, keep));
+    if args.iter().any(|a| a == "--run") {
+        config.variance_filter = None;
+        config.sigma = exp_core::SigmaParams {
+            kappa: flag("--kappa=", 6.0)?,
+        };
+        config.outcome_floor_std = [0.05, 0.05, 5f64.to_radians()];
+    }
     if clearance > 0.0 {
         library.object_footprint = library.object_footprint.inflated(clearance);
     }

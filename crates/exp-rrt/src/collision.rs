@@ -250,6 +250,42 @@ impl MapChecker {
         self.field.lower_bound(x, y)
     }
 
+    /// The distance from `placed` at `iso` to the nearest obstacle or to the bounds, metres,
+    /// capped at `max`: 0 when it collides ([`MapChecker::collides`]), `max` when nothing is
+    /// within `max` of it. The distance to the bounds is measured from the shape's bounding
+    /// box, so it can be less than the exact one for a rotated shape.
+    #[must_use]
+    pub fn clearance(&self, placed: &PlacedShape, iso: &Isometry2<f64>, max: f64) -> f64 {
+        let exact = placed.shape.compute_aabb(iso);
+        let mut best = [
+            exact.mins.x - self.outer.mins.x,
+            exact.mins.y - self.outer.mins.y,
+            self.outer.maxs.x - exact.maxs.x,
+            self.outer.maxs.y - exact.maxs.y,
+        ]
+        .into_iter()
+        .fold(max, f64::min);
+        if best <= 0.0 {
+            return 0.0;
+        }
+        let t = iso.translation.vector;
+        let r = placed.radius + best;
+        let disc = Aabb::new(Point2::new(t.x - r, t.y - r), Point2::new(t.x + r, t.y + r));
+        self.any_overlapping(&disc, |o| {
+            match exp_core::parry2d::query::distance(
+                iso,
+                placed.shape.as_ref(),
+                &o.iso,
+                o.shape.as_ref(),
+            ) {
+                Ok(d) => best = best.min(d),
+                Err(_) => best = 0.0,
+            }
+            best <= 0.0
+        });
+        best.max(0.0)
+    }
+
     /// How deep `placed` at `iso` cuts into the obstacles or out of the bounds, metres: 0
     /// when it is clear ([`MapChecker::collides`] is false), otherwise the largest
     /// penetration depth over the obstacles it overlaps and its box's overhang beyond the

@@ -50,6 +50,11 @@ use crate::rrt::{
 };
 use crate::transit::{DiscSpace, TransitConfig, plan_disc_path_within, polyline_poses};
 
+/// The clearance from the obstacles that the robot's footprint keeps (or does not lose, if
+/// it starts with less) while it moves straight out of a spot where its grown disc touches
+/// them, before a transit, metres.
+const DISC_ESCAPE_MARGIN_M: f64 = 0.02;
+
 /// Which experiences are too uncertain to plan with (the journal version of the paper
 /// eliminates high-variance sequences "to improve plan safety and reliability").
 ///
@@ -673,6 +678,20 @@ impl ExpRrtPlanner {
         ) <= -clearance + 1e-9
     }
 
+    /// The distance from the robot's footprint at `pose` to the nearest obstacle or the
+    /// bounds, metres, capped at `max` (0 in contact; see [`MapChecker::clearance`]).
+    #[must_use]
+    pub fn robot_clearance(&self, pose: &Se2<Global, Robot>, max: f64) -> f64 {
+        self.checker.clearance(&self.robot, pose.isometry(), max)
+    }
+
+    /// The distance from the object footprint at `pose` to the nearest obstacle or the
+    /// bounds, metres, capped at `max` (0 in contact; see [`MapChecker::clearance`]).
+    #[must_use]
+    pub fn object_clearance(&self, pose: &Se2<Global, Object>, max: f64) -> f64 {
+        self.checker.clearance(&self.object, pose.isometry(), max)
+    }
+
     /// The penetration depth of the object footprint at `pose` into the obstacles and
     /// bounds, metres (0 when clear).
     #[must_use]
@@ -735,9 +754,13 @@ impl ExpRrtPlanner {
     }
 
     /// Where the robot standing at `pose` (its footprint clear, its bounding disc grown by
-    /// the obstacle clearance not) can
-    /// move straight, without turning, to a spot where the disc is clear: the nearest of 16
-    /// directions at 5-40 cm, checked with the robot's own footprint every 2 cm.
+    /// the obstacle clearance not) can move straight, without turning, to a spot where the
+    /// disc is clear: of 16 directions, at the least distance of 5-40 cm that any of them
+    /// reaches, the one whose way keeps the robot's own footprint farthest from the
+    /// obstacles (checked every 2 cm). Along the way the footprint keeps
+    /// [`DISC_ESCAPE_MARGIN_M`] from the obstacles, or what it has at the start if that is
+    /// less: an escape that grazes a table with no margin is one the robot's tracking
+    /// error turns into a collision.
     fn disc_escape(
         &self,
         pose: &Se2<Global, Robot>,
@@ -747,7 +770,16 @@ impl ExpRrtPlanner {
         if self.check_robot_pose(pose, object).is_err() {
             return None;
         }
+        let clearance = |q: &Point2<f64>| {
+            self.checker.clearance(
+                &self.robot,
+                Se2::<Global, Robot>::new_unchecked(q.x, q.y, pose.theta()).isometry(),
+                DISC_ESCAPE_MARGIN_M,
+            )
+        };
+        let needed = clearance(&pose.position()) - 1e-9;
         for d in [0.05, 0.1, 0.15, 0.2, 0.3, 0.4] {
+            let mut best: Option<(f64, Point2<f64>)> = None;
             for k in 0..16 {
                 let a = f64::from(k) * std::f64::consts::TAU / 16.0;
                 let p = pose.position() + Vector2::new(a.cos(), a.sin()) * d;
@@ -755,14 +787,27 @@ impl ExpRrtPlanner {
                     continue;
                 }
                 let n = (d / 0.02).ceil() as usize;
-                let clear = (1..=n).all(|j| {
+                let mut least = f64::INFINITY;
+                for j in 1..=n {
                     let q = pose.position() + (p - pose.position()) * (j as f64 / n as f64);
-                    self.check_robot_pose(&Se2::new_unchecked(q.x, q.y, pose.theta()), object)
-                        .is_ok()
-                });
-                if clear {
-                    return Some(p);
+                    if self
+                        .check_robot_pose(&Se2::new_unchecked(q.x, q.y, pose.theta()), object)
+                        .is_err()
+                    {
+                        least = f64::NEG_INFINITY;
+                        break;
+                    }
+                    least = least.min(clearance(&q));
+                    if least < needed {
+                        break;
+                    }
                 }
+                if least >= needed && best.is_none_or(|(b, _)| least > b) {
+                    best = Some((least, p));
+                }
+            }
+            if let Some((_, p)) = best {
+                return Some(p);
             }
         }
         None

@@ -111,20 +111,33 @@ fn every_executed_push_is_safe_from_where_the_object_really_was() {
         cfg.goal_tolerance_m = opts.execute.goal_tolerance_m;
         cfg.goal_tolerance_rad = opts.execute.goal_tolerance_rad;
         let bare = exp_rrt::ExpRrtPlanner::new(&library, &room, cfg).unwrap();
+        let escape = exp_rrt::ExpRrtPlanner::new(
+            &library,
+            &room,
+            exp_rrt::ExpRrtConfig {
+                sigma: opts.escape_sigma.unwrap(),
+                outcome_floor_std: [0.0; 3],
+                ..cfg
+            },
+        )
+        .unwrap();
         let mut pushes = 0;
         for e in &report.events {
             if let Event::Pushed {
                 experience,
                 object_start,
+                escape: escaped,
                 ..
             } = e
             {
                 pushes += 1;
                 let from = Se2::new_unchecked(object_start[0], object_start[1], object_start[2]);
+                // An escape push passes the escape checks; every other push the strict ones.
+                let checker = if *escaped { &escape } else { &bare };
                 assert_eq!(
-                    bare.check_push(*experience, &from),
+                    checker.check_push(*experience, &from),
                     Some(true),
-                    "track {track}: push {pushes} ({experience}) from {object_start:?}"
+                    "track {track}: push {pushes} ({experience}, escape {escaped}) from {object_start:?}"
                 );
             }
         }
@@ -136,4 +149,151 @@ fn every_executed_push_is_safe_from_where_the_object_really_was() {
             assert_eq!(report.tracking_pushes, 0);
         }
     }
+}
+
+#[test]
+fn an_object_hemmed_in_against_a_wall_is_moved_out_by_escape_pushes() {
+    use exp_behave::execute::{Event, Failure, ReplanReason};
+    use exp_behave::explore::ExploreConfig;
+    use exp_lab::run::{RunOptions, run};
+    let spec = exp_sim::ObjectSpec::builtin("chair").unwrap();
+    let explore = ExploreConfig {
+        directions: 8,
+        replays: 4,
+        ..ExploreConfig::default()
+    };
+    let (library, _) =
+        exp_lab::learn::learn(&spec, &exp_sim::SimConfig::default(), &explore, 4, &|_| {}).unwrap();
+    // The chair (0.66 m wide) in a passage 0.9 m wide and 2 m long that opens into the
+    // room: no push passes the strict checks there (sigma points at 3 standard deviations
+    // of the outcome widened by 5 cm and 5 deg), while pushes along it pass the escape
+    // checks (at sqrt(3) standard deviations): the run goes on instead of ending.
+    let half = 0.45;
+    let room = map(&format!(
+        "[[obstacles]]\nkind = \"box\"\ncenter = [1.0, {lo}]\nsize = [2.0, {h}]\n\
+         [[obstacles]]\nkind = \"box\"\ncenter = [1.0, {hi}]\nsize = [2.0, {h}]\n",
+        lo = (3.0 - half) / 2.0,
+        hi = 6.0 - (3.0 - half) / 2.0,
+        h = 3.0 - half,
+    ));
+    let start: Se2<Global, Object> = Se2::new(1.2, 3.0, 0.0).unwrap();
+    let goal: Se2<Global, Object> = Se2::new(7.0, 3.0, 0.0).unwrap();
+    let mut strict_only = RunOptions {
+        seed: 3,
+        escape_sigma: None,
+        ..RunOptions::default()
+    };
+    strict_only.execute.max_replans = 10;
+    let mut lib = library.clone();
+    let out = run(&spec, &mut lib, &room, start, goal, &strict_only).unwrap();
+    assert_eq!(out.report.pushes, 0, "{:?}", out.report);
+    assert!(
+        matches!(&out.report.failure, Some(Failure::NoPlan { reason }) if reason.contains("cannot grow")),
+        "{:?}",
+        out.report.failure
+    );
+
+    let with_escape = RunOptions {
+        escape_sigma: RunOptions::default().escape_sigma,
+        ..strict_only
+    };
+    let mut lib = library.clone();
+    let out = run(&spec, &mut lib, &room, start, goal, &with_escape).unwrap();
+    let report = &out.report;
+    let escapes: Vec<[f64; 3]> = report
+        .events
+        .iter()
+        .filter_map(|e| match e {
+            Event::Pushed {
+                observed,
+                escape: true,
+                ..
+            } => Some(*observed),
+            _ => None,
+        })
+        .collect();
+    assert!(!escapes.is_empty(), "{report:?}");
+    assert!(
+        report.events.iter().any(|e| matches!(
+            e,
+            Event::Replan {
+                reason: ReplanReason::Escaped,
+                ..
+            }
+        )),
+        "{report:?}"
+    );
+    // Each escape push passed the escape checks from where it began, and the first one
+    // moved the chair along the passage toward the room; no wall was touched.
+    let mut cfg = with_escape.planner;
+    cfg.goal_tolerance_m = with_escape.execute.goal_tolerance_m;
+    cfg.goal_tolerance_rad = with_escape.execute.goal_tolerance_rad;
+    let checker = exp_rrt::ExpRrtPlanner::new(
+        &library,
+        &room,
+        exp_rrt::ExpRrtConfig {
+            sigma: with_escape.escape_sigma.unwrap(),
+            ..cfg
+        },
+    )
+    .unwrap();
+    for e in &report.events {
+        if let Event::Pushed {
+            experience,
+            object_start,
+            escape: true,
+            ..
+        } = e
+        {
+            let from = Se2::new_unchecked(object_start[0], object_start[1], object_start[2]);
+            assert_eq!(checker.check_push(*experience, &from), Some(true), "{e:?}");
+        }
+    }
+    assert!(escapes[0][0] > start.x() + 0.05, "{:?}", escapes[0]);
+    assert_eq!(out.collisions, 0, "{:?}", out.collision_events);
+}
+
+/// The simulated robot (its velocity servo lags and limits acceleration in its own frame)
+/// follows a straight transit segment that turns it through 1 rad: turning on the spot
+/// first, it stays within a centimetre of the segment; turning while it drives, its
+/// velocity swings several centimetres off it, more than the transit's 3 cm clearance
+/// from the furniture.
+#[test]
+fn the_robot_drives_transit_segments_straight_when_it_turns_first() {
+    use exp_behave::control::{DriveConfig, follow_path};
+    use exp_core::Robot;
+    let spec = exp_sim::ObjectSpec::builtin("chair").unwrap();
+    let deviation = |cfg: &DriveConfig| {
+        let mut world =
+            exp_sim::SimWorld::new(&spec, None, exp_sim::SimConfig::default(), 1).unwrap();
+        world
+            .set_object_pose(&Se2::<Global, Object>::new(8.0, 8.0, 0.0).unwrap())
+            .unwrap();
+        let a = Se2::<Global, Robot>::new(1.0, 1.0, 1.91).unwrap();
+        let b = Se2::<Global, Robot>::new(3.93, 1.64, 0.87).unwrap();
+        world.set_robot_pose(&a).unwrap();
+        let mut worst = 0.0_f64;
+        let mut observer = |obs: &exp_core::Observation, _: &exp_core::Action| {
+            let (p, pa, pb) = (obs.robot.position(), a.position(), b.position());
+            let ab = pb - pa;
+            let t = ((p - pa).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
+            worst = worst.max((p - (pa + ab * t)).norm());
+        };
+        assert!(follow_path(&mut world, &[a, b], cfg, &mut observer).unwrap());
+        worst
+    };
+    let straight = deviation(&DriveConfig::default());
+    let swinging = deviation(&DriveConfig {
+        turn_in_place_rad: f64::INFINITY,
+        ..DriveConfig::default()
+    });
+    eprintln!("off the segment: {straight} m turning first, {swinging} m turning while driving");
+    assert!(
+        straight < 0.01,
+        "turning first: {straight} m off the segment"
+    );
+    assert!(
+        swinging > 0.015 && swinging > 3.0 * straight,
+        "turning while driving: {swinging} m off the segment"
+    );
 }

@@ -194,3 +194,46 @@ proptest! {
         prop_assert!((got - want).abs() <= 1e-6, "{} against {} for {:?}-{:?} r {}", got, want, a, b, r);
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// A footprint's clearance is the exact distance to the nearest obstacle by parry2d, or
+    /// the margin of its bounding box inside the bounds when that is less, capped; 0 exactly
+    /// where the checker finds a collision.
+    #[test]
+    fn footprint_clearance_equals_brute_force(
+        map_index in 0usize..6,
+        foot in 0usize..3,
+        poses in proptest::collection::vec((-0.5..15.5f64, -0.5..15.5f64, exp_core::strategies::angle()), 100),
+    ) {
+        let maps = shipped_maps();
+        let map = &maps[map_index % maps.len()];
+        let fp = &footprints()[foot];
+        let shape = fp.shape();
+        let checker = MapChecker::new(map);
+        let placed = PlacedShape::new(fp);
+        let cap = 0.5;
+        for (x, y, t) in poses {
+            let pose = Se2::<Global, Object>::new_unchecked(x, y, t);
+            let iso = pose.isometry();
+            let aabb = shape.compute_aabb(iso);
+            let (lo, hi) = (map.bounds.min, map.bounds.max);
+            let to_bounds = (aabb.mins.x - lo[0])
+                .min(aabb.mins.y - lo[1])
+                .min(hi[0] - aabb.maxs.x)
+                .min(hi[1] - aabb.maxs.y);
+            let to_obstacles = map
+                .shapes()
+                .iter()
+                .map(|(o, s)| exp_core::parry2d::query::distance(iso, shape.as_ref(), o, s.as_ref()).unwrap())
+                .fold(f64::INFINITY, f64::min);
+            let want = to_bounds.min(to_obstacles).min(cap).max(0.0);
+            let got = checker.clearance(&placed, iso, cap);
+            prop_assert!((got - want).abs() < 1e-9, "{} vs {} at {:?} in {}", got, want, pose, map.name);
+            if checker.collides(&placed, iso) {
+                prop_assert_eq!(got, 0.0);
+            }
+        }
+    }
+}
