@@ -130,8 +130,9 @@ pub struct ExecuteConfig {
     /// hemmed in (the tree of the strict planner before it could not grow past a handful
     /// of nodes: every push from where the object rests is unsafe under the strict
     /// checks), execution makes one escape push instead of giving up: of the pushes the
-    /// escape planner's checks pass, the one whose mean outcome is farthest from the
-    /// obstacles, then it plans again with the strict planners ([`ReplanReason::Escaped`]).
+    /// escape planner's checks pass, preferably one after which some push passes the
+    /// strict checks, the one whose mean outcome is farthest from the obstacles; then it
+    /// plans again with the strict planners ([`ReplanReason::Escaped`]).
     /// An object that strayed next to a wall is moved out of the corner instead of the run
     /// ending there. The escape should check with the bare footprint (backing off after a
     /// push is measured with the last planner).
@@ -411,7 +412,18 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             let Some(escape) = escape.filter(|_| hemmed_in && cfg.monitor) else {
                 break;
             };
-            let reason = match escape_push(world, escape, library, &goal, cfg, rng, observer)? {
+            let strict_last = strict.last().copied().unwrap_or(escape);
+            let found = escape_push(
+                world,
+                escape,
+                strict_last,
+                library,
+                &goal,
+                cfg,
+                rng,
+                observer,
+            )?;
+            let reason = match found {
                 None => break,
                 Some((chosen, PushOutcome::Pushed { start, after })) => {
                     report.pushes += 1;
@@ -948,13 +960,16 @@ const ESCAPE_CLEARANCE_M: f64 = 0.5;
 
 /// One push out of a spot where no push passes the strict checks (see
 /// [`ExecuteConfig::escape`]): of the pushes `escape`'s checks pass from where the object
-/// rests, the one whose mean outcome is farthest from the obstacles (up to
-/// [`ESCAPE_CLEARANCE_M`]; then nearest the goal), trying the next
-/// ([`ExecuteConfig::push_alternatives`] in all) when no transit reaches its start.
-/// `None`: no push passes, or no transit reaches any of them, and nothing moved.
+/// rests, first those from whose mean outcome some push passes `strict`'s checks (the
+/// object is out), then the rest; in each group, the one whose mean outcome is farthest
+/// from the obstacles (up to [`ESCAPE_CLEARANCE_M`]; then nearest the goal) first. The
+/// next ([`ExecuteConfig::push_alternatives`] in all) is tried when no transit reaches
+/// its start. `None`: no push passes, or no transit reaches any of them, and nothing moved.
+#[allow(clippy::too_many_arguments)]
 fn escape_push<W: World, O: Observer + ?Sized>(
     world: &mut W,
     escape: &ExpRrtPlanner,
+    strict: &ExpRrtPlanner,
     library: &Library,
     goal: &Se2<Global, Object>,
     cfg: &ExecuteConfig,
@@ -962,12 +977,17 @@ fn escape_push<W: World, O: Observer + ?Sized>(
     observer: &mut O,
 ) -> Result<Option<(u32, PushOutcome)>> {
     let here = world.observe().object;
-    let mut ranked: Vec<(f64, f64, u32)> = escape
+    let strict_pushes = strict.usable_experiences();
+    let mut ranked: Vec<(bool, f64, f64, u32)> = escape
         .projected_means(&here)
         .into_iter()
         .filter(|(id, _)| escape.check_push(*id, &here) == Some(true))
         .map(|(id, mean)| {
+            let out = strict_pushes
+                .iter()
+                .any(|&e| strict.check_push(e, &mean) == Some(true));
             (
+                out,
                 escape.object_clearance(&mean, ESCAPE_CLEARANCE_M),
                 mean.distance(goal),
                 id,
@@ -975,18 +995,19 @@ fn escape_push<W: World, O: Observer + ?Sized>(
         })
         .collect();
     ranked.sort_by(|a, b| {
-        b.0.total_cmp(&a.0)
-            .then(a.1.total_cmp(&b.1))
-            .then(a.2.cmp(&b.2))
+        b.0.cmp(&a.0)
+            .then(b.1.total_cmp(&a.1))
+            .then(a.2.total_cmp(&b.2))
+            .then(a.3.cmp(&b.3))
     });
-    for &(clearance, _, id) in ranked.iter().take(cfg.push_alternatives.max(1)) {
+    for &(out, clearance, _, id) in ranked.iter().take(cfg.push_alternatives.max(1)) {
         let Some(experience) = library.get(id) else {
             return Err(Error::Config {
                 reason: format!("the escape planner uses experience {id} which the library lacks"),
             });
         };
         let sequence = experience.sequence.clone();
-        tracing::info!(experience = id, clearance, "escape push");
+        tracing::info!(experience = id, clearance, out, "escape push");
         let outcome = push_once(world, escape, escape, id, &sequence, cfg, rng, observer)?;
         if !matches!(outcome, PushOutcome::NoTransit) {
             return Ok(Some((id, outcome)));
