@@ -18,6 +18,9 @@
 //! from the observed pose. A transit that moves the object is stopped at once, and the
 //! object re-planned for where it comes to rest. Stop at success (the paper's criterion: within
 //! 0.2 m and pi/9 rad of the goal), or after a bounded number of re-plans or pushes.
+//! With [`ExecuteConfig::escape`], an object hemmed in where no push passes the planners'
+//! checks (the tree cannot grow from it) is moved out by one push that looser checks pass,
+//! instead of the run ending there.
 //!
 //! With learning while working, the outcome test and the choice of pushes use different
 //! statistics: the test reads the library as it is updated, while the planners (and so the
