@@ -309,19 +309,38 @@ fn write_outputs(
         (hi as usize + 1).max(1),
     );
     exp_viz::write_svg(&out.join("replans.svg"), &svg, true)?;
+    write_ablation_plot(out, report, results)
+}
+
+/// The ablations' plot: success and collision-free runs per configuration.
+fn write_ablation_plot(
+    out: &Path,
+    report: &exp_lab::eval::Report,
+    results: &[exp_lab::eval::TrialResult],
+) -> anyhow::Result<()> {
     let variants: Vec<String> = report.by_variant.keys().cloned().collect();
+    // Success alone would rank the unsafe ablations first: each bar pair also shows the
+    // share of runs without a single collision.
+    let collision_free: Vec<f64> = variants
+        .iter()
+        .map(|v| {
+            let runs: Vec<_> = results.iter().filter(|r| r.variant.name() == v).collect();
+            runs.iter().filter(|r| r.collisions == 0).count() as f64 / runs.len().max(1) as f64
+        })
+        .collect();
     let rates = vec![
         report
             .by_variant
             .values()
             .map(|s| s.success_rate)
             .collect::<Vec<_>>(),
+        collision_free,
     ];
     let svg = exp_viz::chart::bar_chart(
-        "Success rate by configuration (ablations)",
-        "success rate",
+        "Success and collision-free runs by configuration (ablations)",
+        "fraction of runs",
         &variants,
-        &["all objects and maps".to_owned()],
+        &["success".to_owned(), "runs without a collision".to_owned()],
         &rates,
         Some(1.0),
     );
