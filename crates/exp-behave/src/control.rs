@@ -31,8 +31,8 @@ pub struct DriveConfig {
     /// Turning while it drives, the robot's velocity (its servo lags the command and
     /// limits acceleration in the robot's own frame) swings off the straight segment the
     /// transit planner checked: measured 7 cm off a 3 m segment turning through 1 rad,
-    /// more than the transit's 3 cm clearance from the furniture. Infinite: turn while
-    /// driving.
+    /// more than the transit's 3 cm clearance from the furniture. Pi or more: turn while
+    /// driving (no heading differs by more than pi).
     #[serde(default = "default_turn_in_place")]
     pub turn_in_place_rad: f64,
 }

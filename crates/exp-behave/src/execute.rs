@@ -46,8 +46,8 @@ use crate::error::{Error, Result};
 pub const CHI2_3DOF_99: f64 = 11.345;
 
 /// A strict planner whose tree could not grow past this many nodes counts the object as
-/// hemmed in, and the escape planners are tried (see [`ExecuteConfig::escape_planners`]):
-/// the start and at most a few pushes from it, all boxed in.
+/// hemmed in, and an escape push is tried (see [`ExecuteConfig::escape`]): the start and at
+/// most a few pushes from it, all boxed in.
 const HEMMED_IN_NODES: usize = 5;
 
 /// Settings of execution with monitoring.
@@ -137,8 +137,8 @@ pub struct ExecuteConfig {
     /// strict checks, the one whose mean outcome is farthest from the obstacles; then it
     /// plans again with the strict planners ([`ReplanReason::Escaped`]).
     /// An object that strayed next to a wall is moved out of the corner instead of the run
-    /// ending there. The escape should check with the bare footprint (backing off after a
-    /// push is measured with the last planner).
+    /// ending there. Needs monitoring on and at least two planners (with one, it plans as
+    /// usual and no escape is made); the escape should check with the bare footprint.
     #[serde(default)]
     pub escape: bool,
 }
@@ -415,6 +415,12 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             let Some(escape) = escape.filter(|_| hemmed_in && cfg.monitor) else {
                 break;
             };
+            if report.pushes >= cfg.max_pushes {
+                report.failure = Some(Failure::PushLimit {
+                    limit: cfg.max_pushes,
+                });
+                break;
+            }
             let strict_last = strict.last().copied().unwrap_or(escape);
             let found = escape_push(
                 world,
@@ -430,6 +436,7 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                 None => break,
                 Some((chosen, PushOutcome::Pushed { start, after })) => {
                     report.pushes += 1;
+                    transit_required = false;
                     record_push(
                         &mut report,
                         library,
@@ -517,7 +524,7 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             }
             // The last planner has the bare footprint: backing off is measured against the
             // real object, not a padded planner's grown one.
-            let bare = planners.last().copied().unwrap_or(planner);
+            let bare = strict.last().copied().unwrap_or(planner);
             // The candidate tried last, and what came of it.
             let mut chosen = candidates[0];
             let mut outcome = PushOutcome::NoTransit;
@@ -752,7 +759,7 @@ fn follow_leg<W: World, O: Observer + ?Sized>(
         return follow_path_guarded(world, leg, drive, observer, moved);
     }
     let away = DriveConfig {
-        turn_in_place_rad: f64::INFINITY,
+        turn_in_place_rad: std::f64::consts::PI,
         ..*drive
     };
     match follow_path_guarded(world, &leg[..2], &away, observer, &mut moved)? {
@@ -1141,8 +1148,9 @@ fn learn_outcome(
 }
 
 /// Plans from the current observation, logging the time and the event; on failure sets
-/// the report's failure and returns `None`, with `hemmed_in` set when the last planner's
-/// tree could not grow past [`HEMMED_IN_NODES`]. Returns the plan, the planner that made it
+/// the report's failure and returns `None`, with `hemmed_in` set when the last planner
+/// (the bare footprint), planning the pushes alone, could not grow its tree past
+/// [`HEMMED_IN_NODES`]. Returns the plan, the planner that made it
 /// and whether the plan includes the robot's first transit. With `transit_required` a plan
 /// without the first transit is not accepted.
 fn timed_plan<'p>(
@@ -1157,6 +1165,7 @@ fn timed_plan<'p>(
     let started = Instant::now();
     let mut last_error = None;
     for planner in planners {
+        *hemmed_in = false;
         // A robot still touching the object is no valid transit start; execution plans
         // the first transit itself then.
         let robot = planner
@@ -1198,10 +1207,13 @@ fn timed_plan<'p>(
                 return Some((plan, planner, with_transit));
             }
             Err(e) => {
-                *hemmed_in = matches!(
-                    e.search_failure(),
-                    Some(exp_rrt::SearchFailure::Exhausted { nodes }) if nodes <= HEMMED_IN_NODES
-                );
+                // Only a tree that could not grow without the robot's first transit: one
+                // blocked by that transit alone is no reason to loosen the checks.
+                *hemmed_in = !with_transit
+                    && matches!(
+                        e.search_failure(),
+                        Some(exp_rrt::SearchFailure::Exhausted { nodes }) if nodes <= HEMMED_IN_NODES
+                    );
                 last_error = Some(plan_error_text(&e));
             }
         }

@@ -33,7 +33,8 @@ pub struct RunOptions {
     /// points (`kappa = 0`, at sqrt(3) standard deviations, not `planner.sigma`'s 3) of the
     /// learned outcome widened by the monitoring floor as in `planner`, with the bare
     /// footprint. An object that strayed next to a wall or a table is moved out by one
-    /// push, the one of those these checks pass that ends farthest from the obstacles.
+    /// push: of those these checks pass, preferably one after which some push passes the
+    /// planners' checks, then the one that ends farthest from the obstacles.
     /// Measured side by side on the 240-pair benchmark (see docs/results.md): without the
     /// floor in the escape checks 75.0% success and 61 collisions, with it 74.6% and 56,
     /// against 70.4% and 41 without escapes (before the robot's own collisions were fixed).

@@ -757,10 +757,12 @@ impl ExpRrtPlanner {
     /// the obstacle clearance not) can move straight, without turning, to a spot where the
     /// disc is clear: of 16 directions, at the least distance of 5-40 cm that any of them
     /// reaches, the one whose way keeps the robot's own footprint farthest from the
-    /// obstacles (checked every 2 cm). Along the way the footprint keeps
-    /// [`DISC_ESCAPE_MARGIN_M`] from the obstacles, or what it has at the start if that is
-    /// less: an escape that grazes a table with no margin is one the robot's tracking
-    /// error turns into a collision.
+    /// obstacles (clearance counted up to [`DISC_ESCAPE_MARGIN_M`], ties to the first
+    /// direction counter-clockwise from +x; checked every 2 cm). Along the way the
+    /// footprint keeps that margin, or what it has at the start if that is less: an escape
+    /// that grazes a table with no margin is one the robot's tracking error turns into a
+    /// collision. Only where no way keeps it is the way with the most clearance taken
+    /// that is merely collision-free.
     fn disc_escape(
         &self,
         pose: &Se2<Global, Robot>,
@@ -777,7 +779,25 @@ impl ExpRrtPlanner {
                 DISC_ESCAPE_MARGIN_M,
             )
         };
-        let needed = clearance(&pose.position()) - 1e-9;
+        let keep = clearance(&pose.position()) - 1e-9;
+        for needed in [keep, 0.0] {
+            if let Some(p) = self.disc_escape_keeping(pose, object, space, needed, &clearance) {
+                return Some(p);
+            }
+        }
+        None
+    }
+
+    /// [`Self::disc_escape`] with the footprint's clearance never below `needed` (0: merely
+    /// collision-free) along the way.
+    fn disc_escape_keeping(
+        &self,
+        pose: &Se2<Global, Robot>,
+        object: &Se2<Global, Object>,
+        space: &DiscSpace<'_>,
+        needed: f64,
+        clearance: &dyn Fn(&Point2<f64>) -> f64,
+    ) -> Option<Point2<f64>> {
         for d in [0.05, 0.1, 0.15, 0.2, 0.3, 0.4] {
             let mut best: Option<(f64, Point2<f64>)> = None;
             for k in 0..16 {

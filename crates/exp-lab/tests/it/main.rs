@@ -116,7 +116,6 @@ fn every_executed_push_is_safe_from_where_the_object_really_was() {
             &room,
             exp_rrt::ExpRrtConfig {
                 sigma: opts.escape_sigma.unwrap(),
-                outcome_floor_std: [0.0; 3],
                 ..cfg
             },
         )
@@ -284,7 +283,7 @@ fn the_robot_drives_transit_segments_straight_when_it_turns_first() {
     };
     let straight = deviation(&DriveConfig::default());
     let swinging = deviation(&DriveConfig {
-        turn_in_place_rad: f64::INFINITY,
+        turn_in_place_rad: std::f64::consts::PI,
         ..DriveConfig::default()
     });
     eprintln!("off the segment: {straight} m turning first, {swinging} m turning while driving");
