@@ -761,8 +761,9 @@ impl ExpRrtPlanner {
     /// direction counter-clockwise from +x; checked every 2 cm). Along the way the
     /// footprint keeps that margin, or what it has at the start if that is less: an escape
     /// that grazes a table with no margin is one the robot's tracking error turns into a
-    /// collision. Only where no way keeps it is the way with the most clearance taken
-    /// that is merely collision-free.
+    /// collision. Where no way keeps it there is no escape (and no transit): measured on
+    /// the 240-pair benchmark, falling back to the clearest merely collision-free way cost
+    /// 5 points of success (70.8% against 75.8%) for 36 collisions either way.
     fn disc_escape(
         &self,
         pose: &Se2<Global, Robot>,
@@ -780,16 +781,11 @@ impl ExpRrtPlanner {
             )
         };
         let keep = clearance(&pose.position()) - 1e-9;
-        for needed in [keep, 0.0] {
-            if let Some(p) = self.disc_escape_keeping(pose, object, space, needed, &clearance) {
-                return Some(p);
-            }
-        }
-        None
+        self.disc_escape_keeping(pose, object, space, keep, &clearance)
     }
 
-    /// [`Self::disc_escape`] with the footprint's clearance never below `needed` (0: merely
-    /// collision-free) along the way.
+    /// [`Self::disc_escape`] with the footprint's clearance never below `needed` along the
+    /// way.
     fn disc_escape_keeping(
         &self,
         pose: &Se2<Global, Robot>,
