@@ -11,6 +11,43 @@ fn map(obstacles: &str) -> Map {
     .unwrap()
 }
 
+/// A chair library learned quickly (8 directions, 4 replays).
+fn small_chair_library() -> (exp_sim::ObjectSpec, exp_core::Library) {
+    let spec = exp_sim::ObjectSpec::builtin("chair").unwrap();
+    let explore = exp_behave::explore::ExploreConfig {
+        directions: 8,
+        replays: 4,
+        ..exp_behave::explore::ExploreConfig::default()
+    };
+    let (library, _) =
+        exp_lab::learn::learn(&spec, &exp_sim::SimConfig::default(), &explore, 4, &|_| {}).unwrap();
+    (spec, library)
+}
+
+/// The checks a run with `opts` makes its pushes under: the bare footprint's strict
+/// planner, and the escape planner (`opts.escape_sigma`, the floor kept), as `run` builds
+/// them.
+fn run_checkers(
+    library: &exp_core::Library,
+    room: &Map,
+    opts: &exp_lab::run::RunOptions,
+) -> (exp_rrt::ExpRrtPlanner, exp_rrt::ExpRrtPlanner) {
+    let mut cfg = opts.planner;
+    cfg.goal_tolerance_m = opts.execute.goal_tolerance_m;
+    cfg.goal_tolerance_rad = opts.execute.goal_tolerance_rad;
+    let strict = exp_rrt::ExpRrtPlanner::new(library, room, cfg).unwrap();
+    let escape = exp_rrt::ExpRrtPlanner::new(
+        library,
+        room,
+        exp_rrt::ExpRrtConfig {
+            sigma: opts.escape_sigma.unwrap_or_default(),
+            ..cfg
+        },
+    )
+    .unwrap();
+    (strict, escape)
+}
+
 #[test]
 fn geodesic_distances_bound_the_straight_line_and_respect_walls() {
     let disc = Footprint::circle(0.3).unwrap();
@@ -79,16 +116,8 @@ fn the_robot_starts_behind_the_object_as_seen_along_the_way_to_the_goal() {
 #[test]
 fn every_executed_push_is_safe_from_where_the_object_really_was() {
     use exp_behave::execute::Event;
-    use exp_behave::explore::ExploreConfig;
     use exp_lab::run::{RunOptions, run};
-    let spec = exp_sim::ObjectSpec::builtin("chair").unwrap();
-    let explore = ExploreConfig {
-        directions: 8,
-        replays: 4,
-        ..ExploreConfig::default()
-    };
-    let (library, _) =
-        exp_lab::learn::learn(&spec, &exp_sim::SimConfig::default(), &explore, 4, &|_| {}).unwrap();
+    let (spec, library) = small_chair_library();
     // A corridor 1.1 m wide: the chair (0.66 m) has 22 cm either side, and pushes that
     // would graze a wall are common.
     let room = map(
@@ -107,19 +136,7 @@ fn every_executed_push_is_safe_from_where_the_object_really_was() {
         let out = run(&spec, &mut lib, &room, start, goal, &opts).unwrap();
         let report = &out.report;
         assert!(report.pushes > 5, "track {track}: {report:?}");
-        let mut cfg = opts.planner;
-        cfg.goal_tolerance_m = opts.execute.goal_tolerance_m;
-        cfg.goal_tolerance_rad = opts.execute.goal_tolerance_rad;
-        let bare = exp_rrt::ExpRrtPlanner::new(&library, &room, cfg).unwrap();
-        let escape = exp_rrt::ExpRrtPlanner::new(
-            &library,
-            &room,
-            exp_rrt::ExpRrtConfig {
-                sigma: opts.escape_sigma.unwrap(),
-                ..cfg
-            },
-        )
-        .unwrap();
+        let (bare, escape) = run_checkers(&library, &room, &opts);
         let mut pushes = 0;
         for e in &report.events {
             if let Event::Pushed {
@@ -151,18 +168,10 @@ fn every_executed_push_is_safe_from_where_the_object_really_was() {
 }
 
 #[test]
-fn an_object_hemmed_in_against_a_wall_is_moved_out_by_escape_pushes() {
+fn an_object_hemmed_in_a_narrow_passage_is_moved_on_by_escape_pushes() {
     use exp_behave::execute::{Event, Failure, ReplanReason};
-    use exp_behave::explore::ExploreConfig;
     use exp_lab::run::{RunOptions, run};
-    let spec = exp_sim::ObjectSpec::builtin("chair").unwrap();
-    let explore = ExploreConfig {
-        directions: 8,
-        replays: 4,
-        ..ExploreConfig::default()
-    };
-    let (library, _) =
-        exp_lab::learn::learn(&spec, &exp_sim::SimConfig::default(), &explore, 4, &|_| {}).unwrap();
+    let (spec, library) = small_chair_library();
     // The chair (0.66 m wide) in a passage 0.9 m wide and 2 m long that opens into the
     // room: no push passes the strict checks there (sigma points at 3 standard deviations
     // of the outcome widened by 5 cm and 5 deg), while pushes along it pass the escape
@@ -224,18 +233,7 @@ fn an_object_hemmed_in_against_a_wall_is_moved_out_by_escape_pushes() {
     );
     // Each escape push passed the escape checks from where it began, and the first one
     // moved the chair along the passage toward the room; no wall was touched.
-    let mut cfg = with_escape.planner;
-    cfg.goal_tolerance_m = with_escape.execute.goal_tolerance_m;
-    cfg.goal_tolerance_rad = with_escape.execute.goal_tolerance_rad;
-    let checker = exp_rrt::ExpRrtPlanner::new(
-        &library,
-        &room,
-        exp_rrt::ExpRrtConfig {
-            sigma: with_escape.escape_sigma.unwrap(),
-            ..cfg
-        },
-    )
-    .unwrap();
+    let (_, checker) = run_checkers(&library, &room, &with_escape);
     for e in &report.events {
         if let Event::Pushed {
             experience,
