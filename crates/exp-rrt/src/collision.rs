@@ -250,21 +250,22 @@ impl MapChecker {
         self.field.lower_bound(x, y)
     }
 
+    /// How far `aabb` lies inside the bounds, metres: the least of its four margins,
+    /// negative where it sticks out.
+    fn bounds_margin(&self, aabb: &Aabb) -> f64 {
+        (aabb.mins.x - self.outer.mins.x)
+            .min(aabb.mins.y - self.outer.mins.y)
+            .min(self.outer.maxs.x - aabb.maxs.x)
+            .min(self.outer.maxs.y - aabb.maxs.y)
+    }
+
     /// The distance from `placed` at `iso` to the nearest obstacle or to the bounds, metres,
     /// capped at `max`: 0 when it collides ([`MapChecker::collides`]), `max` when nothing is
     /// within `max` of it. The distance to the bounds is measured from the shape's bounding
     /// box, so it can be less than the exact one for a rotated shape.
     #[must_use]
     pub fn clearance(&self, placed: &PlacedShape, iso: &Isometry2<f64>, max: f64) -> f64 {
-        let exact = placed.shape.compute_aabb(iso);
-        let mut best = [
-            exact.mins.x - self.outer.mins.x,
-            exact.mins.y - self.outer.mins.y,
-            self.outer.maxs.x - exact.maxs.x,
-            self.outer.maxs.y - exact.maxs.y,
-        ]
-        .into_iter()
-        .fold(max, f64::min);
+        let mut best = self.bounds_margin(&placed.shape.compute_aabb(iso)).min(max);
         if best <= 0.0 {
             return 0.0;
         }
@@ -292,15 +293,7 @@ impl MapChecker {
     /// bounds.
     #[must_use]
     pub fn penetration(&self, placed: &PlacedShape, iso: &Isometry2<f64>) -> f64 {
-        let exact = placed.shape.compute_aabb(iso);
-        let mut depth = [
-            self.outer.mins.x - exact.mins.x,
-            self.outer.mins.y - exact.mins.y,
-            exact.maxs.x - self.outer.maxs.x,
-            exact.maxs.y - self.outer.maxs.y,
-        ]
-        .into_iter()
-        .fold(0.0_f64, f64::max);
+        let mut depth = (-self.bounds_margin(&placed.shape.compute_aabb(iso))).max(0.0);
         let t = iso.translation.vector;
         let r = placed.radius;
         if self.field.lower_bound(t.x, t.y) > r + FIELD_MARGIN_M {

@@ -521,8 +521,14 @@ fn a_square_robot_whose_disc_overlaps_a_corner_escapes_straight() {
     assert!(path.len() >= 3);
     assert_eq!(path[0], from);
     assert_eq!(*path.last().unwrap(), to);
-    // The escape keeps the heading, and the square stays clear along it.
+    // The escape keeps the heading, and the square stays clear along it. It keeps the 2 cm
+    // the square starts with from both walls, and gains on it: the way out runs away from
+    // the walls, not along one.
     assert_eq!(path[1].theta(), from.theta());
+    let checker = exp_rrt::collision::MapChecker::new(&map);
+    let body = exp_rrt::collision::PlacedShape::new(&lib.robot_footprint);
+    let start_clearance = checker.clearance(&body, from.isometry(), 1.0);
+    assert!((start_clearance - 0.02).abs() < 1e-9, "{start_clearance}");
     for j in 0..=50 {
         let f = f64::from(j) / 50.0;
         let p: Se2<Global, Robot> = pose(
@@ -531,20 +537,6 @@ fn a_square_robot_whose_disc_overlaps_a_corner_escapes_straight() {
             from.theta(),
         );
         assert!(!map.collides(&lib.robot_footprint, &p), "{p:?}");
-    }
-    // It keeps the 2 cm the square starts with from both walls, and gains on it: the way
-    // out runs away from the walls, not along one.
-    let checker = exp_rrt::collision::MapChecker::new(&map);
-    let body = exp_rrt::collision::PlacedShape::new(&lib.robot_footprint);
-    let start_clearance = checker.clearance(&body, from.isometry(), 1.0);
-    assert!((start_clearance - 0.02).abs() < 1e-9, "{start_clearance}");
-    for j in 1..=50 {
-        let f = f64::from(j) / 50.0;
-        let p: Se2<Global, Robot> = pose(
-            from.x() + (path[1].x() - from.x()) * f,
-            from.y() + (path[1].y() - from.y()) * f,
-            from.theta(),
-        );
         assert!(
             checker.clearance(&body, p.isometry(), 1.0) >= 0.02 - 1e-9,
             "{p:?}"
