@@ -48,6 +48,10 @@ pub struct PlanArgs {
     /// Plan pushes only, without the robot's transits between them.
     #[arg(long)]
     no_transits: bool,
+    /// Sample as the paper does, without the guide along the free-space route to the goal
+    /// that large trees use by default (see `exp_rrt::guide`).
+    #[arg(long)]
+    no_guide: bool,
     /// Print JSON instead of text.
     #[arg(long)]
     json: bool,
@@ -72,6 +76,9 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<()> {
     };
     if let Some(n) = args.max_nodes {
         config.max_nodes = n;
+    }
+    if args.no_guide {
+        config.guide = None;
     }
     let planner = ExpRrtPlanner::new(&library, &map, config)
         .with_context(|| format!("cannot plan with library {}", args.library.display()))?;

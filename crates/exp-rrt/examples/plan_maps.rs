@@ -2,7 +2,7 @@
 //! summary per map: the planning benchmark of issue 5, reusable by the evaluation.
 //!
 //! ```sh
-//! cargo run --release -p exp-rrt --example plan_maps -- [PROBLEMS_PER_MAP] [SEED] [--no-transits]
+//! cargo run --release -p exp-rrt --example plan_maps -- [PROBLEMS_PER_MAP] [SEED] [--no-transits] [--no-guide]
 //! ```
 
 use std::path::Path;
@@ -14,9 +14,11 @@ use exp_rrt::{ExpRrtConfig, ExpRrtPlanner};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let per_map: usize = args.first().map_or(Ok(20), |s| s.parse())?;
-    let seed: u64 = args.get(1).map_or(Ok(1), |s| s.parse())?;
+    let numbers: Vec<&String> = args.iter().filter(|a| !a.starts_with("--")).collect();
+    let per_map: usize = numbers.first().map_or(Ok(20), |s| s.parse())?;
+    let seed: u64 = numbers.get(1).map_or(Ok(1), |s| s.parse())?;
     let transits = !args.iter().any(|a| a == "--no-transits");
+    let guide = !args.iter().any(|a| a == "--no-guide");
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/maps");
     let mut paths: Vec<_> = std::fs::read_dir(&dir)?
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -24,10 +26,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .collect();
     paths.sort();
     let library = kinematic_library(&KinematicSpec::default());
-    let config = ExpRrtConfig {
+    let mut config = ExpRrtConfig {
         transits,
         ..ExpRrtConfig::default()
     };
+    if !guide {
+        config.guide = None;
+    }
     let mut all = Vec::new();
     println!(
         "map        runs  success  search p50/p95 ms  total p50/p95 ms  pushes  nodes p50  checks p50"

@@ -12,6 +12,8 @@
 //! - [`collision`]: a clearance field (a distance transform that clears most placements in
 //!   free space with one lookup) and a broad-phase grid over a [`Map`](exp_core::Map)'s
 //!   obstacles with parry2d's exact tests, equal to `Map::collides`.
+//! - [`guide`]: geodesic distances to the goal over the free space, which bias Exp-RRT's
+//!   sampling along the way to the goal once a tree grows large (mazes).
 //! - [`transit`]: the second extender, straight lines for a disc robot, which plans the
 //!   robot's transits between pushes (around obstacles and the object).
 //! - [`planner`]: [`ExpRrtPlanner`], the Exp-RRT push planner and its [`Plan`].
@@ -65,6 +67,7 @@
 
 pub mod collision;
 mod error;
+pub mod guide;
 pub mod index;
 pub mod planner;
 pub mod problems;

@@ -26,11 +26,19 @@
 //! plain loop reaches the goal position at the wrong heading; this step does not change the
 //! closest node (still the exact maximum of Eq. 3) or what a valid push is.
 //!
+//! With [`ExpRrtConfig::guide`] (default), once the tree has 150 nodes, half of the
+//! non-goal samples are drawn a little way along the free-space route to the goal from the
+//! tree's most advanced node ([`crate::guide`]); the other half stay uniform, and the
+//! guided share pauses while the tree stops advancing. In the maze this cuts the median
+//! tree from about 2,500 nodes to about 250; problems solved in fewer than 150 nodes are
+//! planned exactly as without it.
+//!
 //! Each (node, experience) pair is tried at most once, so repeated goal samples do not add
 //! duplicate nodes and a tree that can grow no further stops with
 //! [`SearchFailure::Exhausted`](crate::SearchFailure::Exhausted).
 
 use std::f64::consts::PI;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use exp_core::na::{Isometry2, Point2, SymmetricEigen, Vector2};
@@ -41,12 +49,15 @@ use exp_core::{
     similarity_raw, unit_pose,
 };
 use rand::RngExt as _;
+use rand_distr::StandardNormal;
 
 use crate::collision::{MapChecker, PlacedShape};
 use crate::error::{Approach, Error, PlanError, PoseProblem, PoseRole, Result};
+use crate::guide::{GuideConfig, GuideField};
 use crate::index::SimilarityIndex;
 use crate::rrt::{
-    Deadline, Extender, GoalRegion, IterationLimit, NodeLimit, NodeRef, Rrt, TreeExport,
+    Deadline, Extender, GoalRegion, IterationLimit, NodeLimit, NodeRef, Rrt, StateSampler,
+    TreeExport,
 };
 use crate::transit::{DiscSpace, TransitConfig, plan_disc_path_within, polyline_poses};
 
@@ -181,6 +192,12 @@ pub struct ExpRrtConfig {
     /// collision-free (default `true`), as a valid-state sampler does. Samples inside walls
     /// only pull the tree against them; in the maze this halves the search time.
     pub free_samples: bool,
+    /// Guided sampling once the tree is large ([`crate::guide`]; default on): a share of
+    /// the non-goal samples is drawn a little way along the free-space route to the goal
+    /// from the tree's most advanced node, so that in a maze the tree stops filling dead
+    /// ends. It changes only where samples are drawn, never the closest node or what a
+    /// valid push is. `None` samples as the paper does.
+    pub guide: Option<GuideConfig>,
 }
 
 impl Default for ExpRrtConfig {
@@ -203,6 +220,7 @@ impl Default for ExpRrtConfig {
             goal_connect: true,
             start_contact_tolerance_m: 0.03,
             free_samples: true,
+            guide: Some(GuideConfig::default()),
         }
     }
 }
@@ -302,6 +320,9 @@ impl ExpRrtConfig {
         if let Some(f) = self.variance_filter {
             positive("variance_filter.max_position_std_m", f.max_position_std_m)?;
             positive("variance_filter.max_theta_std_rad", f.max_theta_std_rad)?;
+        }
+        if let Some(g) = self.guide {
+            g.validate()?;
         }
         Ok(())
     }
@@ -469,6 +490,11 @@ pub struct ExpRrtPlanner {
     filtered_out: Vec<u32>,
     /// The farthest any usable experience moves the object's mean, metres.
     reach_m: f64,
+    /// The distance from the object's origin to its footprint's boundary, metres: the
+    /// guide's clearance ([`crate::guide`]).
+    origin_radius: f64,
+    /// The last guide built, by goal cell: re-plans toward one goal share it.
+    guide_cache: Mutex<Option<([i64; 2], Arc<GuideField>)>>,
 }
 
 impl ExpRrtPlanner {
@@ -496,6 +522,7 @@ impl ExpRrtPlanner {
                 filtered: filtered_out.len(),
             });
         }
+        let origin_radius = origin_radius(&object);
         Ok(Self {
             d_max: config.d_max.unwrap_or_else(|| map.diagonal()),
             bounds: map.bounds,
@@ -506,6 +533,8 @@ impl ExpRrtPlanner {
                 .iter()
                 .map(|p| p.mean.position().coords.norm())
                 .fold(0.0, f64::max),
+            origin_radius,
+            guide_cache: Mutex::new(None),
             primitives,
             filtered_out,
             config,
@@ -946,7 +975,17 @@ impl ExpRrtPlanner {
             tol_m: self.config.goal_tolerance_m,
             tol_rad: self.config.goal_tolerance_rad,
         };
-        let sampler = |rng: &mut DetRng| self.sample_object_pose(rng);
+        let sampler = GuidedSampler {
+            planner: self,
+            goal: goal.position(),
+            goal_yaw: goal.theta(),
+            field: None,
+            seen: Vec::new(),
+            best: None,
+            nodes: 0,
+            progress: f64::INFINITY,
+            progressed_at: 0,
+        };
         let extender = PushExtender {
             planner: self,
             robot_start,
@@ -1280,6 +1319,128 @@ struct Counters {
     transit_searches: u64,
     transit_cache_hits: u64,
     transit_time: Duration,
+}
+
+/// The distance from a footprint's origin to its boundary, metres (0 when the origin lies
+/// outside it).
+fn origin_radius(object: &PlacedShape) -> f64 {
+    let origin = Point2::origin();
+    let proj = object.shape.project_local_point(&origin, false);
+    if proj.is_inside {
+        (proj.point - origin).norm()
+    } else {
+        0.0
+    }
+}
+
+impl ExpRrtPlanner {
+    /// The guide toward `goal` ([`crate::guide`]), built once per goal cell and kept for the
+    /// re-plans that follow.
+    fn guide_field(&self, goal: Point2<f64>, cell_m: f64) -> Arc<GuideField> {
+        let key = [
+            (goal.x / cell_m).floor() as i64,
+            (goal.y / cell_m).floor() as i64,
+        ];
+        let mut cache = self
+            .guide_cache
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        if let Some((k, f)) = cache.as_ref()
+            && *k == key
+        {
+            return Arc::clone(f);
+        }
+        let field = Arc::new(GuideField::new(
+            &self.checker,
+            goal,
+            self.origin_radius,
+            cell_m,
+        ));
+        *cache = Some((key, Arc::clone(&field)));
+        field
+    }
+}
+
+/// Exp-RRT's sampler: uniform poses where the object fits, and with
+/// [`ExpRrtConfig::guide`], once the tree is large, a share of guided ones (see
+/// [`crate::guide`]).
+struct GuidedSampler<'p> {
+    planner: &'p ExpRrtPlanner,
+    goal: Point2<f64>,
+    goal_yaw: f64,
+    field: Option<Arc<GuideField>>,
+    /// The nodes seen before the guide is built.
+    seen: Vec<Se2<Global, Object>>,
+    /// The node of least guide distance, with that distance.
+    best: Option<(f64, Se2<Global, Object>)>,
+    /// Nodes added so far.
+    nodes: usize,
+    /// The guide distance last bettered by a cell, and the node count then.
+    progress: f64,
+    progressed_at: usize,
+}
+
+impl GuidedSampler<'_> {
+    fn consider(&mut self, s: &Se2<Global, Object>) {
+        if let Some(f) = &self.field {
+            let c = f.cost(s.position());
+            if c.is_finite() && self.best.is_none_or(|(b, _)| c < b) {
+                self.best = Some((c, *s));
+            }
+            if c < self.progress - f.cell_m() {
+                self.progress = c;
+                self.progressed_at = self.nodes;
+            }
+        }
+    }
+}
+
+impl StateSampler<Se2<Global, Object>> for GuidedSampler<'_> {
+    fn node_added(&mut self, s: &Se2<Global, Object>) {
+        let Some(g) = self.planner.config.guide else {
+            return;
+        };
+        self.nodes += 1;
+        if self.field.is_some() {
+            self.consider(s);
+            return;
+        }
+        self.seen.push(*s);
+        if self.seen.len() >= g.after_nodes.max(1) {
+            self.field = Some(self.planner.guide_field(self.goal, g.cell_m));
+            for n in std::mem::take(&mut self.seen) {
+                self.consider(&n);
+            }
+            // The stall count starts with the guide.
+            self.progressed_at = self.nodes;
+        }
+    }
+
+    fn sample(&mut self, rng: &mut DetRng) -> Se2<Global, Object> {
+        if let (Some(g), Some(f), Some((_, node))) =
+            (self.planner.config.guide, &self.field, self.best)
+            && self.nodes - self.progressed_at < g.stall_nodes
+            && rng.random::<f64>() < g.bias
+        {
+            let [lo, hi] = g.lookahead_m;
+            let ahead = lo + (hi - lo) * rng.random::<f64>();
+            if let Some(p) = f.descend(node.position(), ahead) {
+                let n: [f64; 3] = std::array::from_fn(|_| rng.sample(StandardNormal));
+                // At the goal's cell, the heading that matters is the goal's.
+                let yaw = if f.cost(p) <= 0.0 {
+                    self.goal_yaw
+                } else {
+                    node.theta()
+                };
+                return Se2::new_unchecked(
+                    p.x + g.spread_m * n[0],
+                    p.y + g.spread_m * n[1],
+                    exp_core::wrap_angle(yaw + g.yaw_spread_rad * n[2]),
+                );
+            }
+        }
+        self.planner.sample_object_pose(rng)
+    }
 }
 
 /// The goal region: within `tol_m` and `tol_rad` of the goal pose. Its distance is

@@ -233,6 +233,11 @@ impl<S, P> Tree<S, P> {
 pub trait StateSampler<S> {
     /// One random state.
     fn sample(&mut self, rng: &mut DetRng) -> S;
+
+    /// Sees every node as it is added to the tree, the root first (default: ignored). A
+    /// sampler that adapts to the tree, such as Exp-RRT's guided sampling, keeps what it
+    /// needs here.
+    fn node_added(&mut self, _state: &S) {}
 }
 
 impl<S, F: FnMut(&mut DetRng) -> S> StateSampler<S> for F {
@@ -683,6 +688,7 @@ impl<Sm, Cn, Ex, Go, Va, Te> Rrt<Sm, Cn, Ex, Go, Va, Te> {
             return finish(tree, Err(SearchFailure::InvalidGoal), None, 0);
         }
         self.closest.insert(NodeId::ROOT, &tree.states[0]);
+        self.sampler.node_added(&tree.states[0]);
         let mut best = (NodeId::ROOT, self.goal.distance(&tree.states[0]));
         if self.goal.is_satisfied(&tree.states[0]) {
             return finish(tree, Ok(NodeId::ROOT), Some(best), 0);
@@ -717,6 +723,7 @@ impl<Sm, Cn, Ex, Go, Va, Te> Rrt<Sm, Cn, Ex, Go, Va, Te> {
                 let d = self.goal.distance(&state);
                 let id = tree.push(state, node, payload);
                 self.closest.insert(id, &tree.states[id.index()]);
+                self.sampler.node_added(&tree.states[id.index()]);
                 if d < best.1 {
                     best = (id, d);
                 }
@@ -741,6 +748,7 @@ impl<Sm, Cn, Ex, Go, Va, Te> Rrt<Sm, Cn, Ex, Go, Va, Te> {
             let d = self.goal.distance(&state);
             let id = tree.push(state, near, payload);
             self.closest.insert(id, &tree.states[id.index()]);
+            self.sampler.node_added(&tree.states[id.index()]);
             if d < best.1 {
                 best = (id, d);
             }

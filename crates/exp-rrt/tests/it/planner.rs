@@ -769,3 +769,116 @@ fn an_outcome_floor_widens_the_checked_sigma_points() {
         assert!(err.to_string().contains("outcome_floor_std"), "{err}");
     }
 }
+
+/// Guided sampling ([`exp_rrt::guide`]) in the maze: every guided plan re-checks clean, the
+/// guided trees are far smaller than the paper's uniform sampling grows on the same
+/// problems, and a guide that is never built changes nothing, bit for bit.
+#[test]
+fn guided_sampling_shrinks_maze_trees_and_changes_nothing_before_it_starts() {
+    use exp_rrt::guide::GuideConfig;
+    use exp_rrt::problems::{ProblemSpec, draw_problems};
+    let maps = crate::common::shipped_maps();
+    let map = maps.iter().find(|m| m.name == "maze").unwrap();
+    let lib = library();
+    let with = |guide| ExpRrtConfig {
+        transits: false,
+        guide,
+        ..ExpRrtConfig::default()
+    };
+    let guided_config = with(Some(GuideConfig::default()));
+    let guided = ExpRrtPlanner::new(&lib, map, guided_config).unwrap();
+    let uniform = ExpRrtPlanner::new(&lib, map, with(None)).unwrap();
+    let never = ExpRrtPlanner::new(
+        &lib,
+        map,
+        with(Some(GuideConfig {
+            after_nodes: usize::MAX,
+            ..GuideConfig::default()
+        })),
+    )
+    .unwrap();
+    let problems = draw_problems(
+        map,
+        &lib.object_footprint,
+        &ProblemSpec {
+            count: 6,
+            seed: 1,
+            ..ProblemSpec::default()
+        },
+    );
+    let (mut guided_nodes, mut uniform_nodes) = (0, 0);
+    for (k, p) in problems.iter().enumerate() {
+        let plan = guided
+            .plan(p.start, None, p.goal, &mut rng_from_seed(k as u64))
+            .unwrap();
+        let violations = check_plan(
+            map,
+            &lib,
+            &plan,
+            &p.start,
+            None,
+            &p.goal,
+            false,
+            &VerifyConfig::from(&guided_config),
+        );
+        assert!(violations.is_empty(), "problem {k}: {violations:?}");
+        guided_nodes += plan.stats.nodes;
+        let u = uniform
+            .plan_detailed(p.start, None, p.goal, &mut rng_from_seed(k as u64))
+            .tree;
+        uniform_nodes += u.states.len();
+        let n = never
+            .plan_detailed(p.start, None, p.goal, &mut rng_from_seed(k as u64))
+            .tree;
+        assert_eq!(n.states, u.states, "problem {k}");
+        assert_eq!(n.payload_ids, u.payload_ids, "problem {k}");
+    }
+    // Measured: 1,936 nodes against 17,553; guided samples drawn at the most advanced node
+    // itself, not downhill of it, give 3,866.
+    assert!(
+        guided_nodes * 6 < uniform_nodes,
+        "guided {guided_nodes} nodes, uniform {uniform_nodes}"
+    );
+}
+
+#[test]
+fn a_bad_guide_configuration_is_rejected() {
+    use exp_rrt::guide::GuideConfig;
+    for (guide, field) in [
+        (
+            GuideConfig {
+                bias: 1.5,
+                ..GuideConfig::default()
+            },
+            "guide.bias",
+        ),
+        (
+            GuideConfig {
+                lookahead_m: [1.0, 0.5],
+                ..GuideConfig::default()
+            },
+            "guide.lookahead_m",
+        ),
+        (
+            GuideConfig {
+                cell_m: 0.0,
+                ..GuideConfig::default()
+            },
+            "guide.cell_m",
+        ),
+        (
+            GuideConfig {
+                spread_m: f64::NAN,
+                ..GuideConfig::default()
+            },
+            "guide.spread_m",
+        ),
+    ] {
+        let config = ExpRrtConfig {
+            guide: Some(guide),
+            ..ExpRrtConfig::default()
+        };
+        let err = ExpRrtPlanner::new(&library(), &small_map(), config).unwrap_err();
+        assert!(err.to_string().contains(field), "{err}");
+    }
+}
