@@ -51,11 +51,11 @@ struct EvalArgs {
     #[arg(long)]
     jobs: Option<usize>,
     /// Configurations, comma-separated: full, no-sigma, no-replan, with-variance-filter,
-    /// no-tracking, no-outcome-floor, no-escape.
+    /// no-tracking, no-outcome-floor, no-escape, no-guide.
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "full,no-sigma,no-replan,with-variance-filter,no-tracking,no-outcome-floor,no-escape"
+        default_value = "full,no-sigma,no-replan,with-variance-filter,no-tracking,no-outcome-floor,no-escape,no-guide"
     )]
     variants: Vec<String>,
     /// Replays per sequence when learning.

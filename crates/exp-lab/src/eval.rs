@@ -50,11 +50,15 @@ pub enum Variant {
     /// No escape pushes: a run whose object is hemmed in (no push passes the planners'
     /// checks from where it rests) ends there (see [`RunOptions::escape_sigma`]).
     NoEscape,
+    /// The paper's uniform sampling: no guide along the free-space route to the goal, for
+    /// the push trees or the robot's transit trees (see [`exp_rrt::ExpRrtConfig::guide`]
+    /// and [`exp_rrt::TransitConfig::guide`]).
+    NoGuide,
 }
 
 impl Variant {
     /// All variants, full first.
-    pub const ALL: [Variant; 7] = [
+    pub const ALL: [Variant; 8] = [
         Variant::Full,
         Variant::NoSigma,
         Variant::NoReplan,
@@ -62,6 +66,7 @@ impl Variant {
         Variant::NoTracking,
         Variant::NoOutcomeFloor,
         Variant::NoEscape,
+        Variant::NoGuide,
     ];
 
     /// The name used in reports.
@@ -75,6 +80,7 @@ impl Variant {
             Variant::NoTracking => "no-tracking",
             Variant::NoOutcomeFloor => "no-outcome-floor",
             Variant::NoEscape => "no-escape",
+            Variant::NoGuide => "no-guide",
         }
     }
 
@@ -92,6 +98,10 @@ impl Variant {
             Variant::NoTracking => opts.execute.track = false,
             Variant::NoOutcomeFloor => opts.planner.outcome_floor_std = [0.0; 3],
             Variant::NoEscape => opts.escape_sigma = None,
+            Variant::NoGuide => {
+                opts.planner.guide = None;
+                opts.planner.transit.guide = None;
+            }
         }
     }
 }

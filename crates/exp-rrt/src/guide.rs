@@ -34,6 +34,8 @@ use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
 use exp_core::na::Point2;
+use exp_core::rng::DetRng;
+use rand::RngExt as _;
 
 use crate::collision::MapChecker;
 
@@ -83,33 +85,41 @@ impl Default for GuideConfig {
 const FIELD_SLACK_M: f64 = 0.06;
 
 impl GuideConfig {
-    /// Checks every setting, naming the first bad one.
-    pub(crate) fn validate(&self) -> crate::Result<()> {
+    /// Checks every setting, naming the first bad one (under `transit.` for the transit
+    /// planner's guide).
+    pub(crate) fn validate(&self, transit: bool) -> crate::Result<()> {
+        let name = |plain: &'static str, nested: &'static str| if transit { nested } else { plain };
         let bad = |field: &'static str, reason: String| {
             Err(crate::Error::InvalidConfig { field, reason })
         };
         if !(0.0..=1.0).contains(&self.bias) {
             return bad(
-                "guide.bias",
+                name("guide.bias", "transit.guide.bias"),
                 format!("must be a probability in [0, 1], got {}", self.bias),
             );
         }
         if !(self.cell_m.is_finite() && self.cell_m > 0.0) {
             return bad(
-                "guide.cell_m",
+                name("guide.cell_m", "transit.guide.cell_m"),
                 format!("must be a positive finite number, got {}", self.cell_m),
             );
         }
         let [lo, hi] = self.lookahead_m;
         if !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo <= hi) {
             return bad(
-                "guide.lookahead_m",
+                name("guide.lookahead_m", "transit.guide.lookahead_m"),
                 format!("must be finite with 0 <= min <= max, got {lo}, {hi}"),
             );
         }
         for (field, v) in [
-            ("guide.spread_m", self.spread_m),
-            ("guide.yaw_spread_rad", self.yaw_spread_rad),
+            (
+                name("guide.spread_m", "transit.guide.spread_m"),
+                self.spread_m,
+            ),
+            (
+                name("guide.yaw_spread_rad", "transit.guide.yaw_spread_rad"),
+                self.yaw_spread_rad,
+            ),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return bad(
@@ -272,6 +282,64 @@ impl GuideField {
             k = next;
         }
         Some(self.centre(k))
+    }
+}
+
+/// A guided sampler's view of its tree: the node of least guide distance, and whether the
+/// tree still advances (see [`GuideConfig::stall_nodes`]).
+#[derive(Debug, Clone)]
+pub(crate) struct Frontier<S> {
+    /// Its guide distance, its position, the node.
+    best: Option<(f64, Point2<f64>, S)>,
+    nodes: usize,
+    /// The guide distance last bettered by a cell, and the node count then.
+    progress: f64,
+    progressed_at: usize,
+}
+
+impl<S: Copy> Frontier<S> {
+    pub(crate) fn new() -> Self {
+        Self {
+            best: None,
+            nodes: 0,
+            progress: f64::INFINITY,
+            progressed_at: 0,
+        }
+    }
+
+    /// Counts a new node `s`, at `p`.
+    pub(crate) fn observe(&mut self, field: &GuideField, p: Point2<f64>, s: S) {
+        self.nodes += 1;
+        let c = field.cost(p);
+        if c.is_finite() && self.best.as_ref().is_none_or(|(b, _, _)| c < *b) {
+            self.best = Some((c, p, s));
+        }
+        if c < self.progress - field.cell_m {
+            self.progress = c;
+            self.progressed_at = self.nodes;
+        }
+    }
+
+    /// Starts the stall count afresh (when the guide is built after some nodes).
+    pub(crate) fn restart_stall(&mut self) {
+        self.progressed_at = self.nodes;
+    }
+
+    /// With probability [`GuideConfig::bias`], unless the tree has stalled: the point
+    /// [`GuideConfig::lookahead_m`] downhill of the most advanced node, and that node.
+    pub(crate) fn target(
+        &self,
+        field: &GuideField,
+        g: &GuideConfig,
+        rng: &mut DetRng,
+    ) -> Option<(Point2<f64>, S)> {
+        let (_, from, node) = self.best?;
+        if self.nodes - self.progressed_at >= g.stall_nodes || rng.random::<f64>() >= g.bias {
+            return None;
+        }
+        let [lo, hi] = g.lookahead_m;
+        let ahead = lo + (hi - lo) * rng.random::<f64>();
+        field.descend(from, ahead).map(|p| (p, node))
     }
 }
 

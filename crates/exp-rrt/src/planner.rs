@@ -53,7 +53,7 @@ use rand_distr::StandardNormal;
 
 use crate::collision::{MapChecker, PlacedShape};
 use crate::error::{Approach, Error, PlanError, PoseProblem, PoseRole, Result};
-use crate::guide::{GuideConfig, GuideField};
+use crate::guide::{Frontier, GuideConfig, GuideField};
 use crate::index::SimilarityIndex;
 use crate::rrt::{
     Deadline, Extender, GoalRegion, IterationLimit, NodeLimit, NodeRef, Rrt, StateSampler,
@@ -321,9 +321,8 @@ impl ExpRrtConfig {
             positive("variance_filter.max_position_std_m", f.max_position_std_m)?;
             positive("variance_filter.max_theta_std_rad", f.max_theta_std_rad)?;
         }
-        if let Some(g) = self.guide {
-            g.validate()?;
-        }
+        self.guide.map_or(Ok(()), |g| g.validate(false))?;
+        self.transit.guide.map_or(Ok(()), |g| g.validate(true))?;
         Ok(())
     }
 }
@@ -977,14 +976,10 @@ impl ExpRrtPlanner {
         };
         let sampler = GuidedSampler {
             planner: self,
-            goal: goal.position(),
-            goal_yaw: goal.theta(),
+            goal,
             field: None,
             seen: Vec::new(),
-            best: None,
-            nodes: 0,
-            progress: f64::INFINITY,
-            progressed_at: 0,
+            frontier: Frontier::new(),
         };
         let extender = PushExtender {
             planner: self,
@@ -1366,33 +1361,11 @@ impl ExpRrtPlanner {
 /// [`crate::guide`]).
 struct GuidedSampler<'p> {
     planner: &'p ExpRrtPlanner,
-    goal: Point2<f64>,
-    goal_yaw: f64,
+    goal: Se2<Global, Object>,
     field: Option<Arc<GuideField>>,
     /// The nodes seen before the guide is built.
     seen: Vec<Se2<Global, Object>>,
-    /// The node of least guide distance, with that distance.
-    best: Option<(f64, Se2<Global, Object>)>,
-    /// Nodes added so far.
-    nodes: usize,
-    /// The guide distance last bettered by a cell, and the node count then.
-    progress: f64,
-    progressed_at: usize,
-}
-
-impl GuidedSampler<'_> {
-    fn consider(&mut self, s: &Se2<Global, Object>) {
-        if let Some(f) = &self.field {
-            let c = f.cost(s.position());
-            if c.is_finite() && self.best.is_none_or(|(b, _)| c < b) {
-                self.best = Some((c, *s));
-            }
-            if c < self.progress - f.cell_m() {
-                self.progress = c;
-                self.progressed_at = self.nodes;
-            }
-        }
-    }
+    frontier: Frontier<Se2<Global, Object>>,
 }
 
 impl StateSampler<Se2<Global, Object>> for GuidedSampler<'_> {
@@ -1400,44 +1373,38 @@ impl StateSampler<Se2<Global, Object>> for GuidedSampler<'_> {
         let Some(g) = self.planner.config.guide else {
             return;
         };
-        self.nodes += 1;
-        if self.field.is_some() {
-            self.consider(s);
+        if let Some(f) = &self.field {
+            self.frontier.observe(f, s.position(), *s);
             return;
         }
         self.seen.push(*s);
         if self.seen.len() >= g.after_nodes.max(1) {
-            self.field = Some(self.planner.guide_field(self.goal, g.cell_m));
+            let f = self.planner.guide_field(self.goal.position(), g.cell_m);
             for n in std::mem::take(&mut self.seen) {
-                self.consider(&n);
+                self.frontier.observe(&f, n.position(), n);
             }
             // The stall count starts with the guide.
-            self.progressed_at = self.nodes;
+            self.frontier.restart_stall();
+            self.field = Some(f);
         }
     }
 
     fn sample(&mut self, rng: &mut DetRng) -> Se2<Global, Object> {
-        if let (Some(g), Some(f), Some((_, node))) =
-            (self.planner.config.guide, &self.field, self.best)
-            && self.nodes - self.progressed_at < g.stall_nodes
-            && rng.random::<f64>() < g.bias
+        if let (Some(g), Some(f)) = (self.planner.config.guide, &self.field)
+            && let Some((p, node)) = self.frontier.target(f, &g, rng)
         {
-            let [lo, hi] = g.lookahead_m;
-            let ahead = lo + (hi - lo) * rng.random::<f64>();
-            if let Some(p) = f.descend(node.position(), ahead) {
-                let n: [f64; 3] = std::array::from_fn(|_| rng.sample(StandardNormal));
-                // At the goal's cell, the heading that matters is the goal's.
-                let yaw = if f.cost(p) <= 0.0 {
-                    self.goal_yaw
-                } else {
-                    node.theta()
-                };
-                return Se2::new_unchecked(
-                    p.x + g.spread_m * n[0],
-                    p.y + g.spread_m * n[1],
-                    exp_core::wrap_angle(yaw + g.yaw_spread_rad * n[2]),
-                );
-            }
+            let n: [f64; 3] = std::array::from_fn(|_| rng.sample(StandardNormal));
+            // At the goal's cell, the heading that matters is the goal's.
+            let yaw = if f.cost(p) <= 0.0 {
+                self.goal.theta()
+            } else {
+                node.theta()
+            };
+            return Se2::new_unchecked(
+                p.x + g.spread_m * n[0],
+                p.y + g.spread_m * n[1],
+                exp_core::wrap_angle(yaw + g.yaw_spread_rad * n[2]),
+            );
         }
         self.planner.sample_object_pose(rng)
     }

@@ -14,6 +14,13 @@
 //! moves a robot that starts closer than that straight out first. A [`DiscSpace`] built
 //! by hand has the clearances it is given: [`plan_disc_path`] only searches it.
 //!
+//! A transit is the straight segment where that is free, else the shortest free
+//! one-waypoint detour round the object, else an RRT. The RRT's samples are guided
+//! ([`TransitConfig::guide`], [`crate::guide`]): half of them lie a little way along the
+//! free-space route to the transit's end, so the tree, and the robot, take the short way
+//! round the furniture (measured in the tests: paths 2-16% longer than that route, against
+//! 29-41% with uniform samples).
+//!
 //! ```
 //! use exp_core::na::Point2;
 //! use exp_core::rng::rng_from_seed;
@@ -47,11 +54,13 @@ use exp_core::parry2d::shape::{Capsule, Shape, SharedShape};
 use exp_core::rng::DetRng;
 use exp_core::{Global, Robot, Se2, shapes_intersect, wrap_angle};
 use rand::RngExt as _;
+use rand_distr::StandardNormal;
 
 use crate::collision::{MapChecker, segment_signed_depth};
+use crate::guide::{Frontier, GuideConfig, GuideField};
 use crate::rrt::{
-    Extender, IterationLimit, LinearScan, NodeLimit, NodeRef, Rrt, StateValidity, ToleranceGoal,
-    shortcut,
+    Extender, IterationLimit, LinearScan, NodeLimit, NodeRef, Rrt, StateSampler, StateValidity,
+    ToleranceGoal, shortcut,
 };
 
 /// Settings of the transit planner.
@@ -93,6 +102,32 @@ pub struct TransitConfig {
     /// turning, to where its disc has the clearance; a push start that close is approached
     /// the same way.
     pub obstacle_clearance_m: f64,
+    /// Guided sampling for the transit trees ([`crate::guide`]; default on, see
+    /// [`TransitConfig::default_guide`]): a share of the samples lies a little way along the
+    /// free-space route to the transit's end from the tree's most advanced node, so the
+    /// robot does not drive the long way round a row of tables because the first branch
+    /// that got there did. Only trees pay for it (the straight segment and the one-waypoint
+    /// detours come first); the heading spread has no use for a disc and is ignored.
+    /// `None` samples uniformly.
+    pub guide: Option<GuideConfig>,
+}
+
+impl TransitConfig {
+    /// The transit trees' guide: built at once (trees are only grown where the simpler
+    /// ways failed) on 20 cm cells (a quarter of a millisecond), half the samples,
+    /// 0.5-2.5 m ahead, 15 cm scatter, pausing after 100 nodes without progress.
+    #[must_use]
+    pub fn default_guide() -> GuideConfig {
+        GuideConfig {
+            bias: 0.5,
+            after_nodes: 1,
+            cell_m: 0.2,
+            lookahead_m: [0.5, 2.5],
+            spread_m: 0.15,
+            yaw_spread_rad: 0.0,
+            stall_nodes: 100,
+        }
+    }
 }
 
 impl Default for TransitConfig {
@@ -106,6 +141,7 @@ impl Default for TransitConfig {
             contact_tolerance_m: 0.02,
             object_clearance_m: 0.05,
             obstacle_clearance_m: 0.03,
+            guide: Some(Self::default_guide()),
         }
     }
 }
@@ -383,9 +419,14 @@ pub fn plan_disc_path_within(
         return None;
     }
     let b = space.checker.bounds();
-    let (lo, hi) = (b.mins, b.maxs);
-    let sampler = |rng: &mut DetRng| {
-        Point2::new(rng.random_range(lo.x..=hi.x), rng.random_range(lo.y..=hi.y))
+    let sampler = RouteSampler {
+        space,
+        guide: config.guide,
+        to,
+        lo: b.mins,
+        hi: b.maxs,
+        field: None,
+        frontier: Frontier::new(),
     };
     let distance = |a: &Point2<f64>, b: &Point2<f64>| (a - b).norm_squared();
     let mut rrt = Rrt::new(
@@ -407,6 +448,44 @@ pub fn plan_disc_path_within(
         *last = to;
     }
     Some(shortcut(&states, |a, b| space.segment_free(a, b)))
+}
+
+/// The transit trees' sampler: uniform over the bounds, and with [`TransitConfig::guide`] a
+/// share of the samples along the route to the transit's end ([`crate::guide`]).
+struct RouteSampler<'s, 'a> {
+    space: &'s DiscSpace<'a>,
+    guide: Option<GuideConfig>,
+    to: Point2<f64>,
+    lo: Point2<f64>,
+    hi: Point2<f64>,
+    field: Option<GuideField>,
+    frontier: Frontier<Point2<f64>>,
+}
+
+impl StateSampler<Point2<f64>> for RouteSampler<'_, '_> {
+    fn node_added(&mut self, p: &Point2<f64>) {
+        let Some(g) = self.guide else {
+            return;
+        };
+        // Transit trees are small: the guide is built with the root.
+        let f = self.field.get_or_insert_with(|| {
+            GuideField::new(self.space.checker, self.to, self.space.map_radius, g.cell_m)
+        });
+        self.frontier.observe(f, *p, *p);
+    }
+
+    fn sample(&mut self, rng: &mut DetRng) -> Point2<f64> {
+        if let (Some(g), Some(f)) = (self.guide, &self.field)
+            && let Some((p, _)) = self.frontier.target(f, &g, rng)
+        {
+            let n: [f64; 2] = std::array::from_fn(|_| rng.sample(StandardNormal));
+            return Point2::new(p.x + g.spread_m * n[0], p.y + g.spread_m * n[1]);
+        }
+        Point2::new(
+            rng.random_range(self.lo.x..=self.hi.x),
+            rng.random_range(self.lo.y..=self.hi.y),
+        )
+    }
 }
 
 /// Robot poses along a polyline: positions from `points`, the heading turning from

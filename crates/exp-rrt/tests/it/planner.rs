@@ -881,4 +881,17 @@ fn a_bad_guide_configuration_is_rejected() {
         let err = ExpRrtPlanner::new(&library(), &small_map(), config).unwrap_err();
         assert!(err.to_string().contains(field), "{err}");
     }
+    let transit = exp_rrt::TransitConfig {
+        guide: Some(GuideConfig {
+            bias: -0.1,
+            ..exp_rrt::TransitConfig::default_guide()
+        }),
+        ..exp_rrt::TransitConfig::default()
+    };
+    let config = ExpRrtConfig {
+        transit,
+        ..ExpRrtConfig::default()
+    };
+    let err = ExpRrtPlanner::new(&library(), &small_map(), config).unwrap_err();
+    assert!(err.to_string().contains("transit.guide.bias"), "{err}");
 }

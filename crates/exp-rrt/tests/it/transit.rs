@@ -203,3 +203,55 @@ fn transits_keep_the_obstacle_clearance_and_escape_a_wall_straight() {
         .unwrap();
     assert_eq!(path.len(), 2);
 }
+
+/// Guided transit trees ([`TransitConfig::guide`]) drive the robot along the short way
+/// round: over random pairs in the shipped maps that need a tree, the guided paths are
+/// within a fifth of the free-space route's length on average, and shorter than the
+/// uniform trees' paths.
+#[test]
+fn guided_transits_take_the_short_way_round() {
+    use exp_rrt::guide::GuideField;
+    use rand::RngExt as _;
+    let uniform_config = TransitConfig {
+        guide: None,
+        ..TransitConfig::default()
+    };
+    let length = |p: &[Point2<f64>]| p.windows(2).map(|w| (w[1] - w[0]).norm()).sum::<f64>();
+    let mut rng = rng_from_seed(5);
+    let (mut guided_ratio, mut uniform_ratio, mut n) = (0.0, 0.0, 0usize);
+    for map in shipped_maps() {
+        let checker = MapChecker::new(&map);
+        let space = DiscSpace::new(&checker, 0.25, None).with_obstacle_clearance(0.03);
+        let mut pairs = 0;
+        while pairs < 6 {
+            let mut free = || loop {
+                let p = Point2::new(rng.random_range(0.3..14.7), rng.random_range(0.3..14.7));
+                if space.point_free(&p) {
+                    break p;
+                }
+            };
+            let (a, b) = (free(), free());
+            if space.segment_free(&a, &b) {
+                continue;
+            }
+            let route = GuideField::new(&checker, b, 0.28, 0.1).cost(a);
+            if !route.is_finite() {
+                continue;
+            }
+            let guided = plan_disc_path(&space, a, b, &TransitConfig::default(), &mut rng);
+            let uniform = plan_disc_path(&space, a, b, &uniform_config, &mut rng);
+            let (Some(g), Some(u)) = (guided, uniform) else {
+                continue;
+            };
+            assert!(g.windows(2).all(|w| space.segment_free(&w[0], &w[1])));
+            guided_ratio += length(&g) / route;
+            uniform_ratio += length(&u) / route;
+            n += 1;
+            pairs += 1;
+        }
+    }
+    let (g, u) = (guided_ratio / n as f64, uniform_ratio / n as f64);
+    eprintln!("mean length / route: guided {g:.3}, uniform {u:.3} over {n} pairs");
+    assert!(g < 1.2, "guided {g}, uniform {u}");
+    assert!(g < u, "guided {g}, uniform {u}");
+}
