@@ -48,8 +48,9 @@ pub struct PlanArgs {
     /// Plan pushes only, without the robot's transits between them.
     #[arg(long)]
     no_transits: bool,
-    /// Sample as the paper does, without the guide along the free-space route to the goal
-    /// that large trees use by default (see `exp_rrt::guide`).
+    /// Sample as the paper does, without the guides along the free-space route to the goal
+    /// that large push trees and the robot's transit trees use by default (see
+    /// `exp_rrt::guide`).
     #[arg(long)]
     no_guide: bool,
     /// Print JSON instead of text.
@@ -79,6 +80,7 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<()> {
     }
     if args.no_guide {
         config.guide = None;
+        config.transit.guide = None;
     }
     let planner = ExpRrtPlanner::new(&library, &map, config)
         .with_context(|| format!("cannot plan with library {}", args.library.display()))?;

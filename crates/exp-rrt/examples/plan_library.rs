@@ -2,7 +2,7 @@
 //! `exp learn` writes it) and prints a summary per map, with the robot's transits.
 //!
 //! ```sh
-//! cargo run --release -p exp-rrt --example plan_library -- LIBRARY.mcap [PROBLEMS_PER_MAP] [SEED] [--no-transits] [--no-robot] [--no-goal-connect] [--no-guide] [--no-transit-guide] [--search-transit-nodes=N]
+//! cargo run --release -p exp-rrt --example plan_library -- LIBRARY.mcap [PROBLEMS_PER_MAP] [SEED] [--no-transits] [--no-robot] [--no-goal-connect] [--no-guide (both guides off)] [--no-transit-guide] [--search-transit-nodes=N]
 //!     [--first-transit-nodes=N] [--why]
 //! ```
 //!
@@ -91,6 +91,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         if *f == "--no-guide" {
             config.guide = None;
+            config.transit.guide = None;
         }
         if *f == "--no-transit-guide" {
             config.transit.guide = None;

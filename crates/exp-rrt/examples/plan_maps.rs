@@ -32,6 +32,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     if !guide {
         config.guide = None;
+        config.transit.guide = None;
     }
     let mut all = Vec::new();
     println!(

@@ -26,9 +26,9 @@
 //! - pause while the least guide distance has not fallen by a cell over the last
 //!   [`GuideConfig::stall_nodes`] nodes, and resume when it does.
 //!
-//! Measured with the synthetic library on the shipped maps (`crates/exp-rrt/BENCHMARKS.md`):
-//! the maze's median search fell from 37 ms to 4 ms, and the p95 over all maps from 48 ms to
-//! 6 ms, with the same pushes per plan.
+//! Measured side by side with the synthetic library on the shipped maps
+//! (`crates/exp-rrt/BENCHMARKS.md`): the maze's median search fell from 26 ms to 4 ms, and
+//! the p95 over all maps from 31 ms to 5-6 ms, with the same pushes per plan.
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -48,7 +48,8 @@ pub struct GuideConfig {
     /// The guide is built (and guided samples drawn) only once the tree has this many nodes
     /// (default 150): most problems in open maps are solved before, and never pay for it.
     pub after_nodes: usize,
-    /// Grid cell size, metres (default 0.1).
+    /// Grid cell size, metres (default 0.1; at least 0.01, and coarsened on maps too large
+    /// for 4 million cells).
     pub cell_m: f64,
     /// A guided sample lies this far downhill of the most advanced node, metres: uniform in
     /// `[lookahead_m[0], lookahead_m[1]]` (default 0.3 to 1.5).
@@ -84,10 +85,26 @@ impl Default for GuideConfig {
 /// half-diagonals at the finest resolution (4 cm), with a margin.
 const FIELD_SLACK_M: f64 = 0.06;
 
+/// The largest guide grid: 4 million cells (a 200 m x 200 m map at 10 cm); finer cells on
+/// a larger map are coarsened to fit.
+const MAX_CELLS: f64 = 4.0e6;
+
+/// The smallest accepted [`GuideConfig::cell_m`], metres.
+const MIN_CELL_M: f64 = 0.01;
+
 impl GuideConfig {
-    /// Checks every setting, naming the first bad one (under `transit.` for the transit
-    /// planner's guide).
-    pub(crate) fn validate(&self, transit: bool) -> crate::Result<()> {
+    /// Checks every setting, naming the first bad one.
+    ///
+    /// # Errors
+    ///
+    /// [`crate::Error::InvalidConfig`] naming the field.
+    pub fn validate(&self) -> crate::Result<()> {
+        self.validate_in(false)
+    }
+
+    /// [`GuideConfig::validate`], naming fields under `transit.` for the transit planner's
+    /// guide.
+    pub(crate) fn validate_in(&self, transit: bool) -> crate::Result<()> {
         let name = |plain: &'static str, nested: &'static str| if transit { nested } else { plain };
         let bad = |field: &'static str, reason: String| {
             Err(crate::Error::InvalidConfig { field, reason })
@@ -98,10 +115,19 @@ impl GuideConfig {
                 format!("must be a probability in [0, 1], got {}", self.bias),
             );
         }
-        if !(self.cell_m.is_finite() && self.cell_m > 0.0) {
+        if !(self.cell_m.is_finite() && self.cell_m >= MIN_CELL_M) {
             return bad(
                 name("guide.cell_m", "transit.guide.cell_m"),
-                format!("must be a positive finite number, got {}", self.cell_m),
+                format!(
+                    "must be a finite number of at least {MIN_CELL_M} m, got {}",
+                    self.cell_m
+                ),
+            );
+        }
+        if self.stall_nodes == 0 {
+            return bad(
+                name("guide.stall_nodes", "transit.guide.stall_nodes"),
+                "must be at least 1 (0 would never guide; use `None` for no guide)".into(),
             );
         }
         let [lo, hi] = self.lookahead_m;
@@ -153,9 +179,13 @@ impl GuideField {
     pub fn new(checker: &MapChecker, goal: Point2<f64>, radius: f64, cell_m: f64) -> Self {
         let b = checker.bounds();
         let origin = [b.mins.x, b.mins.y];
+        let area = (b.maxs.x - b.mins.x) * (b.maxs.y - b.mins.y);
+        let cell_m = cell_m.max((area / MAX_CELLS).sqrt());
         let nx = (((b.maxs.x - b.mins.x) / cell_m).ceil() as usize).max(1);
         let ny = (((b.maxs.y - b.mins.y) / cell_m).ceil() as usize).max(1);
-        let need = (radius - FIELD_SLACK_M).max(0.0);
+        // A positive need even for a point, so that no cell inside an obstacle (where the
+        // bound is 0) counts as free.
+        let need = (radius - FIELD_SLACK_M).max(f64::MIN_POSITIVE);
         let free: Vec<bool> = (0..nx * ny)
             .map(|k| {
                 let x = origin[0] + ((k % nx) as f64 + 0.5) * cell_m;
@@ -221,7 +251,7 @@ impl GuideField {
         field
     }
 
-    /// The cell size, metres.
+    /// The cell size, metres (the configured one, or coarser on a very large map).
     #[must_use]
     pub fn cell_m(&self) -> f64 {
         self.cell_m
@@ -271,6 +301,15 @@ impl GuideField {
                     continue;
                 };
                 let a = ay * self.nx + ax;
+                // Never between two cells the goal cannot be reached from, as the field
+                // itself was built.
+                if dx != 0
+                    && dy != 0
+                    && !(self.cost[y * self.nx + ax].is_finite()
+                        && self.cost[ay * self.nx + x].is_finite())
+                {
+                    continue;
+                }
                 if self.cost[a] < self.cost[next] {
                     next = a;
                 }
@@ -448,6 +487,16 @@ mod tests {
         assert!((p - goal).norm() < 0.1);
         // Where the goal cannot be reached, there is no way down.
         assert_eq!(f.descend(Point2::new(5.0, 4.0), 1.0), None);
+    }
+
+    #[test]
+    fn even_for_a_point_the_inside_of_an_obstacle_is_closed() {
+        let c = map(
+            "[[obstacles]]\nkind = \"box\"\ncenter = [5.0, 5.0]\nsize = [2.0, 2.0]\nyaw = 0.0\n",
+        );
+        let f = GuideField::new(&c, Point2::new(1.0, 1.0), 0.0, 0.1);
+        assert!(f.cost(Point2::new(5.0, 5.0)).is_infinite());
+        assert!(f.cost(Point2::new(8.0, 8.0)).is_finite());
     }
 
     #[test]

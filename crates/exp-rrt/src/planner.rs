@@ -196,7 +196,9 @@ pub struct ExpRrtConfig {
     /// the non-goal samples is drawn a little way along the free-space route to the goal
     /// from the tree's most advanced node, so that in a maze the tree stops filling dead
     /// ends. It changes only where samples are drawn, never the closest node or what a
-    /// valid push is. `None` samples as the paper does.
+    /// valid push is. Guided samples are targets, not states: like the goal sample, they
+    /// are not redrawn where the object would not fit ([`ExpRrtConfig::free_samples`]).
+    /// `None` samples as the paper does.
     pub guide: Option<GuideConfig>,
 }
 
@@ -321,8 +323,8 @@ impl ExpRrtConfig {
             positive("variance_filter.max_position_std_m", f.max_position_std_m)?;
             positive("variance_filter.max_theta_std_rad", f.max_theta_std_rad)?;
         }
-        self.guide.map_or(Ok(()), |g| g.validate(false))?;
-        self.transit.guide.map_or(Ok(()), |g| g.validate(true))?;
+        self.guide.map_or(Ok(()), |g| g.validate_in(false))?;
+        self.transit.guide.map_or(Ok(()), |g| g.validate_in(true))?;
         Ok(())
     }
 }
@@ -492,8 +494,8 @@ pub struct ExpRrtPlanner {
     /// The distance from the object's origin to its footprint's boundary, metres: the
     /// guide's clearance ([`crate::guide`]).
     origin_radius: f64,
-    /// The last guide built, by goal cell: re-plans toward one goal share it.
-    guide_cache: Mutex<Option<([i64; 2], Arc<GuideField>)>>,
+    /// The last guides built, by goal: re-plans toward one goal share one.
+    guide_cache: Mutex<Vec<([u64; 2], Arc<GuideField>)>>,
 }
 
 impl ExpRrtPlanner {
@@ -533,7 +535,7 @@ impl ExpRrtPlanner {
                 .map(|p| p.mean.position().coords.norm())
                 .fold(0.0, f64::max),
             origin_radius,
-            guide_cache: Mutex::new(None),
+            guide_cache: Mutex::new(Vec::new()),
             primitives,
             filtered_out,
             config,
@@ -1332,29 +1334,34 @@ impl ExpRrtPlanner {
     /// The guide toward `goal` ([`crate::guide`]), built once per goal cell and kept for the
     /// re-plans that follow.
     fn guide_field(&self, goal: Point2<f64>, cell_m: f64) -> Arc<GuideField> {
-        let key = [
-            (goal.x / cell_m).floor() as i64,
-            (goal.y / cell_m).floor() as i64,
-        ];
-        let mut cache = self
-            .guide_cache
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner);
-        if let Some((k, f)) = cache.as_ref()
-            && *k == key
-        {
+        // Keyed by the exact goal: re-plans toward one goal ask with the same bits.
+        let key = [goal.x.to_bits(), goal.y.to_bits()];
+        let lock = || {
+            self.guide_cache
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner)
+        };
+        if let Some((_, f)) = lock().iter().find(|(k, _)| *k == key) {
             return Arc::clone(f);
         }
+        // Built outside the lock: threads planning toward other goals do not wait.
         let field = Arc::new(GuideField::new(
             &self.checker,
             goal,
             self.origin_radius,
             cell_m,
         ));
-        *cache = Some((key, Arc::clone(&field)));
+        let mut cache = lock();
+        if cache.len() >= GUIDE_CACHE {
+            cache.remove(0);
+        }
+        cache.push((key, Arc::clone(&field)));
         field
     }
 }
+
+/// How many guides (by goal) a planner keeps.
+const GUIDE_CACHE: usize = 4;
 
 /// Exp-RRT's sampler: uniform poses where the object fits, and with
 /// [`ExpRrtConfig::guide`], once the tree is large, a share of guided ones (see

@@ -18,8 +18,9 @@
 //! one-waypoint detour round the object, else an RRT. The RRT's samples are guided
 //! ([`TransitConfig::guide`], [`crate::guide`]): half of them lie a little way along the
 //! free-space route to the transit's end, so the tree, and the robot, take the short way
-//! round the furniture (measured in the tests: paths 2-16% longer than that route, against
-//! 29-41% with uniform samples).
+//! round the furniture (measured in `guided_transits_take_the_short_way_round` over 36
+//! random pairs that need a tree: a mean path length 1.04 times the 8-connected grid route,
+//! against 1.38 times with uniform samples).
 //!
 //! ```
 //! use exp_core::na::Point2;
@@ -107,7 +108,9 @@ pub struct TransitConfig {
     /// free-space route to the transit's end from the tree's most advanced node, so the
     /// robot does not drive the long way round a row of tables because the first branch
     /// that got there did. Only trees pay for it (the straight segment and the one-waypoint
-    /// detours come first); the heading spread has no use for a disc and is ignored.
+    /// detours come first). The guide is the map's free space for the disc grown by
+    /// [`TransitConfig::obstacle_clearance_m`]: it does not see the object, which the tree
+    /// goes round as before. The heading spread has no use for a disc and is ignored.
     /// `None` samples uniformly.
     pub guide: Option<GuideConfig>,
 }
@@ -426,6 +429,7 @@ pub fn plan_disc_path_within(
         lo: b.mins,
         hi: b.maxs,
         field: None,
+        seen: Vec::new(),
         frontier: Frontier::new(),
     };
     let distance = |a: &Point2<f64>, b: &Point2<f64>| (a - b).norm_squared();
@@ -459,6 +463,8 @@ struct RouteSampler<'s, 'a> {
     lo: Point2<f64>,
     hi: Point2<f64>,
     field: Option<GuideField>,
+    /// The nodes seen before the guide is built.
+    seen: Vec<Point2<f64>>,
     frontier: Frontier<Point2<f64>>,
 }
 
@@ -467,11 +473,19 @@ impl StateSampler<Point2<f64>> for RouteSampler<'_, '_> {
         let Some(g) = self.guide else {
             return;
         };
-        // Transit trees are small: the guide is built with the root.
-        let f = self.field.get_or_insert_with(|| {
-            GuideField::new(self.space.checker, self.to, self.space.map_radius, g.cell_m)
-        });
-        self.frontier.observe(f, *p, *p);
+        if let Some(f) = &self.field {
+            self.frontier.observe(f, *p, *p);
+            return;
+        }
+        self.seen.push(*p);
+        if self.seen.len() >= g.after_nodes.max(1) {
+            let f = GuideField::new(self.space.checker, self.to, self.space.map_radius, g.cell_m);
+            for n in std::mem::take(&mut self.seen) {
+                self.frontier.observe(&f, n, n);
+            }
+            self.frontier.restart_stall();
+            self.field = Some(f);
+        }
     }
 
     fn sample(&mut self, rng: &mut DetRng) -> Point2<f64> {

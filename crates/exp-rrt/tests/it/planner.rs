@@ -772,7 +772,8 @@ fn an_outcome_floor_widens_the_checked_sigma_points() {
 
 /// Guided sampling ([`exp_rrt::guide`]) in the maze: every guided plan re-checks clean, the
 /// guided trees are far smaller than the paper's uniform sampling grows on the same
-/// problems, and a guide that is never built changes nothing, bit for bit.
+/// problems, and until the guide is built (at 150 nodes) the trees are the same, bit for
+/// bit.
 #[test]
 fn guided_sampling_shrinks_maze_trees_and_changes_nothing_before_it_starts() {
     use exp_rrt::guide::GuideConfig;
@@ -788,15 +789,7 @@ fn guided_sampling_shrinks_maze_trees_and_changes_nothing_before_it_starts() {
     let guided_config = with(Some(GuideConfig::default()));
     let guided = ExpRrtPlanner::new(&lib, map, guided_config).unwrap();
     let uniform = ExpRrtPlanner::new(&lib, map, with(None)).unwrap();
-    let never = ExpRrtPlanner::new(
-        &lib,
-        map,
-        with(Some(GuideConfig {
-            after_nodes: usize::MAX,
-            ..GuideConfig::default()
-        })),
-    )
-    .unwrap();
+    let before = GuideConfig::default().after_nodes;
     let problems = draw_problems(
         map,
         &lib.object_footprint,
@@ -808,9 +801,8 @@ fn guided_sampling_shrinks_maze_trees_and_changes_nothing_before_it_starts() {
     );
     let (mut guided_nodes, mut uniform_nodes) = (0, 0);
     for (k, p) in problems.iter().enumerate() {
-        let plan = guided
-            .plan(p.start, None, p.goal, &mut rng_from_seed(k as u64))
-            .unwrap();
+        let report = guided.plan_detailed(p.start, None, p.goal, &mut rng_from_seed(k as u64));
+        let plan = report.result.unwrap();
         let violations = check_plan(
             map,
             &lib,
@@ -827,11 +819,15 @@ fn guided_sampling_shrinks_maze_trees_and_changes_nothing_before_it_starts() {
             .plan_detailed(p.start, None, p.goal, &mut rng_from_seed(k as u64))
             .tree;
         uniform_nodes += u.states.len();
-        let n = never
-            .plan_detailed(p.start, None, p.goal, &mut rng_from_seed(k as u64))
-            .tree;
-        assert_eq!(n.states, u.states, "problem {k}");
-        assert_eq!(n.payload_ids, u.payload_ids, "problem {k}");
+        let g = &report.tree;
+        assert!(g.states.len() > before, "problem {k} never built its guide");
+        assert_eq!(g.states[..before], u.states[..before], "problem {k}");
+        assert_eq!(
+            g.payload_ids[..before],
+            u.payload_ids[..before],
+            "problem {k}"
+        );
+        assert_ne!(g.states, u.states, "problem {k}: the guide changed nothing");
     }
     // Measured: 1,936 nodes against 17,553; guided samples drawn at the most advanced node
     // itself, not downhill of it, give 3,866.
@@ -873,6 +869,27 @@ fn a_bad_guide_configuration_is_rejected() {
             },
             "guide.spread_m",
         ),
+        (
+            GuideConfig {
+                yaw_spread_rad: -1.0,
+                ..GuideConfig::default()
+            },
+            "guide.yaw_spread_rad",
+        ),
+        (
+            GuideConfig {
+                stall_nodes: 0,
+                ..GuideConfig::default()
+            },
+            "guide.stall_nodes",
+        ),
+        (
+            GuideConfig {
+                cell_m: 0.001,
+                ..GuideConfig::default()
+            },
+            "guide.cell_m",
+        ),
     ] {
         let config = ExpRrtConfig {
             guide: Some(guide),
@@ -894,4 +911,58 @@ fn a_bad_guide_configuration_is_rejected() {
     };
     let err = ExpRrtPlanner::new(&library(), &small_map(), config).unwrap_err();
     assert!(err.to_string().contains("transit.guide.bias"), "{err}");
+}
+
+/// The planner keeps the guides it built (by goal) for the re-plans that follow: a planner
+/// that has planned toward other goals, or toward this one, grows the same tree as a fresh
+/// one, also on a map whose origin is not a multiple of the guide's cell.
+#[test]
+fn a_kept_guide_grows_the_same_tree_as_a_fresh_one() {
+    let map = Map::from_toml_str(
+        r#"
+name = "offset"
+[bounds]
+min = [0.37, -1.23]
+max = [12.37, 8.77]
+[[obstacles]]
+kind = "box"
+center = [6.37, 2.0]
+size = [0.3, 6.4]
+[[obstacles]]
+kind = "box"
+center = [9.37, 5.5]
+size = [0.3, 6.4]
+"#,
+    )
+    .unwrap();
+    let lib = library();
+    let config = ExpRrtConfig {
+        transits: false,
+        // Coarse cells, so that a guide built for the wrong cell would steer elsewhere.
+        guide: Some(exp_rrt::guide::GuideConfig {
+            after_nodes: 20,
+            cell_m: 0.5,
+            ..exp_rrt::guide::GuideConfig::default()
+        }),
+        ..ExpRrtConfig::default()
+    };
+    let start: Se2<Global, Object> = pose(1.5, 0.0, 0.0);
+    let goals: [Se2<Global, Object>; 3] = [
+        pose(11.32, 0.0, 1.0),
+        pose(11.38, 0.0, 1.0),
+        pose(8.0, 7.5, -1.0),
+    ];
+    let tree = |planner: &ExpRrtPlanner, goal| {
+        planner
+            .plan_detailed(start, None, goal, &mut rng_from_seed(9))
+            .tree
+            .states
+    };
+    let warm = ExpRrtPlanner::new(&lib, &map, config).unwrap();
+    for goal in goals.iter().chain(goals.iter()).rev() {
+        let fresh = ExpRrtPlanner::new(&lib, &map, config).unwrap();
+        let expected = tree(&fresh, *goal);
+        assert!(expected.len() > 20, "the guide was never built");
+        assert_eq!(tree(&warm, *goal), expected, "{goal:?}");
+    }
 }
