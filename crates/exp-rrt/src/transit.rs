@@ -165,6 +165,22 @@ pub struct ObjectObstacle<'a> {
     pub prediction_m: f64,
     /// A radius around the object's origin that holds the whole shape.
     pub reach: f64,
+    /// Points (a transit's ends) within [`TRANSIT_END_ZONE_M`] of which a deeper signed
+    /// depth is accepted, each with its own; empty for the one allowance everywhere.
+    pub relaxed_ends: Vec<(Point2<f64>, f64)>,
+}
+
+/// How far from a transit's end the disc may stay as close to the object as that end is,
+/// metres: farther along, it keeps the whole clearance (see [`DiscSpace::for_transit`]).
+pub const TRANSIT_END_ZONE_M: f64 = 0.5;
+
+/// The allowed signed depth at `p`: `strict`, or the allowance of a relaxed end within
+/// [`TRANSIT_END_ZONE_M`] of `p` where that is deeper.
+#[must_use]
+pub fn transit_allowed_at(p: &Point2<f64>, strict: f64, ends: &[(Point2<f64>, f64)]) -> f64 {
+    ends.iter()
+        .filter(|(e, _)| (p - e).norm() <= TRANSIT_END_ZONE_M)
+        .fold(strict, |acc, (_, a)| acc.max(*a))
 }
 
 impl std::fmt::Debug for ObjectObstacle<'_> {
@@ -207,9 +223,11 @@ impl<'a> DiscSpace<'a> {
     }
 
     /// The space for a transit from `from` to `to` around the object at `object_iso`: the
-    /// disc keeps `clearance_m` from the object, or, where either end is closer (touching
-    /// or overlapping it even), the distance of the nearer end: a transit may start and end
-    /// at the object but never cuts deeper into it, or comes closer to it, than its ends do.
+    /// disc keeps `clearance_m` from the object, except within [`TRANSIT_END_ZONE_M`] of
+    /// an end that is closer (touching or overlapping it even), where it may come as close
+    /// as that end: a transit may start and end at the object, but it moves away before it
+    /// goes anywhere, and never cuts deeper into it, or comes closer to it, than its ends
+    /// do.
     #[must_use]
     pub fn for_transit(
         checker: &'a MapChecker,
@@ -220,7 +238,7 @@ impl<'a> DiscSpace<'a> {
         from: &Point2<f64>,
         to: &Point2<f64>,
     ) -> Self {
-        let allowed = transit_allowed_penetration(
+        let (strict, relaxed_ends) = transit_allowances(
             radius,
             object_shape.as_ref(),
             &object_iso,
@@ -234,7 +252,8 @@ impl<'a> DiscSpace<'a> {
             Some(ObjectObstacle {
                 shape: object_shape,
                 iso: object_iso,
-                allowed_penetration_m: allowed,
+                allowed_penetration_m: strict,
+                relaxed_ends,
                 prediction_m: clearance_m.max(0.0),
                 reach: object_shape
                     .compute_local_aabb()
@@ -276,28 +295,35 @@ impl<'a> DiscSpace<'a> {
             if (a + ab * t - c).norm() > o.reach + self.radius + o.prediction_m {
                 return true;
             }
-            let allowed = o.allowed_penetration_m;
-            let touches = |extra: f64| {
-                let capsule = Capsule::new(*a, *b, self.radius + extra);
-                shapes_intersect(&Isometry2::identity(), &capsule, &o.iso, o.shape.as_ref())
-            };
-            if allowed < 0.0 {
-                // A clearance to keep: one intersection test of the disc grown by it (GJK
-                // only) decides, with no penetration depth (EPA) to compute.
-                !touches(-allowed)
-            } else {
-                // Contact allowed to this depth: only an overlapping disc needs the depth.
-                !touches(0.0)
-                    || segment_signed_depth(
-                        a,
-                        b,
-                        self.radius,
-                        o.shape.as_ref(),
-                        &o.iso,
-                        o.prediction_m,
-                    ) <= allowed
-            }
+            end_zone_pieces(a, b, o.allowed_penetration_m, &o.relaxed_ends)
+                .into_iter()
+                .all(|(p, q, allowed)| self.piece_free(o, &p, &q, allowed))
         })
+    }
+
+    /// Whether the disc moving from `a` to `b` keeps the signed depth `allowed` from the
+    /// object.
+    fn piece_free(
+        &self,
+        o: &ObjectObstacle<'_>,
+        a: &Point2<f64>,
+        b: &Point2<f64>,
+        allowed: f64,
+    ) -> bool {
+        let touches = |extra: f64| {
+            let capsule = Capsule::new(*a, *b, self.radius + extra);
+            shapes_intersect(&Isometry2::identity(), &capsule, &o.iso, o.shape.as_ref())
+        };
+        if allowed < 0.0 {
+            // A clearance to keep: one intersection test of the disc grown by it (GJK
+            // only) decides, with no penetration depth (EPA) to compute.
+            !touches(-allowed)
+        } else {
+            // Contact allowed to this depth: only an overlapping disc needs the depth.
+            !touches(0.0)
+                || segment_signed_depth(a, b, self.radius, o.shape.as_ref(), &o.iso, o.prediction_m)
+                    <= allowed
+        }
     }
 
     /// Whether the disc may stand at `p`.
@@ -308,20 +334,68 @@ impl<'a> DiscSpace<'a> {
 }
 
 /// The allowed signed depth rule of [`DiscSpace::for_transit`] (also used by
-/// [`crate::verify`]): `max(-clearance, depth at from, depth at to) + 1e-9`, with depths
-/// signed as in [`segment_signed_depth`] (negative: the distance between disc and object).
+/// [`crate::verify`]), with depths signed as in [`segment_signed_depth`] (negative: the
+/// distance between disc and object): `-clearance + 1e-9` everywhere (the strict
+/// allowance, returned first), and, for each end deeper than that, the end's own depth
+/// plus 1e-9 within [`TRANSIT_END_ZONE_M`] of it (see [`transit_allowed_at`]).
 #[must_use]
-pub fn transit_allowed_penetration(
+pub fn transit_allowances(
     radius: f64,
     object_shape: &dyn Shape,
     object_iso: &Isometry2<f64>,
     clearance_m: f64,
     from: &Point2<f64>,
     to: &Point2<f64>,
-) -> f64 {
+) -> (f64, Vec<(Point2<f64>, f64)>) {
     let depth =
         |p: &Point2<f64>| segment_signed_depth(p, p, radius, object_shape, object_iso, clearance_m);
-    (-clearance_m.max(0.0)).max(depth(from)).max(depth(to)) + 1e-9
+    let strict = -clearance_m.max(0.0) + 1e-9;
+    let ends = [*from, *to]
+        .into_iter()
+        .map(|p| (p, depth(&p) + 1e-9))
+        .filter(|(_, d)| *d > strict)
+        .collect();
+    (strict, ends)
+}
+
+/// The pieces of the segment `a`-`b` between the circles of [`TRANSIT_END_ZONE_M`] round
+/// the relaxed ends, each with its allowed depth ([`transit_allowed_at`] at its middle).
+fn end_zone_pieces(
+    a: &Point2<f64>,
+    b: &Point2<f64>,
+    strict: f64,
+    ends: &[(Point2<f64>, f64)],
+) -> Vec<(Point2<f64>, Point2<f64>, f64)> {
+    let ab = b - a;
+    let len2 = ab.norm_squared();
+    if ends.is_empty() || len2 == 0.0 {
+        return vec![(*a, *b, transit_allowed_at(a, strict, ends))];
+    }
+    let mut cuts = vec![0.0, 1.0];
+    for (e, _) in ends {
+        // |a + t ab - e| = zone: t^2 len2 + 2 t (ab . (a - e)) + |a - e|^2 - zone^2 = 0.
+        let ae = a - e;
+        let half_b = ab.dot(&ae);
+        let c = ae.norm_squared() - TRANSIT_END_ZONE_M * TRANSIT_END_ZONE_M;
+        let disc = half_b * half_b - len2 * c;
+        if disc > 0.0 {
+            let r = disc.sqrt();
+            for t in [(-half_b - r) / len2, (-half_b + r) / len2] {
+                if t > 0.0 && t < 1.0 {
+                    cuts.push(t);
+                }
+            }
+        }
+    }
+    cuts.sort_by(f64::total_cmp);
+    cuts.windows(2)
+        .filter(|w| w[1] > w[0])
+        .map(|w| {
+            let (p, q) = (a + ab * w[0], a + ab * w[1]);
+            let mid = a + ab * f64::midpoint(w[0], w[1]);
+            (p, q, transit_allowed_at(&mid, strict, ends))
+        })
+        .collect()
 }
 
 impl StateValidity<Point2<f64>> for DiscSpace<'_> {

@@ -11,7 +11,7 @@ use exp_core::parry2d::shape::SharedShape;
 use exp_core::{Global, Library, Map, Object, Robot, Se2, SigmaParams};
 
 use crate::planner::{ExpRrtConfig, Plan, PlanStep};
-use crate::transit::transit_allowed_penetration;
+use crate::transit::{transit_allowances, transit_allowed_at};
 
 /// What the re-check uses.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -259,7 +259,7 @@ pub fn check_step(
             out.push(Violation::TransitEnds { step: k });
         }
         let pts: Vec<Point2<f64>> = step.transit.iter().map(Se2::position).collect();
-        let allowed = transit_allowed_penetration(
+        let (strict, relaxed_ends) = transit_allowances(
             r_robot,
             object.as_ref(),
             step.object_start.isometry(),
@@ -310,7 +310,7 @@ pub fn check_step(
                     step.object_start.isometry(),
                     config.object_clearance_m,
                 );
-                if depth > allowed {
+                if depth > transit_allowed_at(&p, strict, &relaxed_ends) {
                     out.push(Violation::Transit {
                         step: k,
                         segment: s,

@@ -5,7 +5,9 @@ use exp_core::parry2d::shape::SharedShape;
 use exp_core::rng::rng_from_seed;
 use exp_core::{Global, Robot, Se2};
 use exp_rrt::collision::MapChecker;
-use exp_rrt::transit::{DiscSpace, TransitConfig, plan_disc_path, polyline_poses};
+use exp_rrt::transit::{
+    DiscSpace, TRANSIT_END_ZONE_M, TransitConfig, plan_disc_path, polyline_poses,
+};
 
 use crate::common::{shipped_maps, small_map};
 
@@ -120,13 +122,17 @@ fn transits_keep_their_clearance_from_the_object_except_near_their_ends() {
         };
         planned += 1;
         // Sampled every 5 mm, independently of the capsule query the planner uses: never
-        // closer to the object than the clearance, or than the nearer end where that is closer.
-        let least = gap(&a).min(gap(&b)).min(clearance);
+        // closer to the object than the clearance, or, within the end zone of an end that
+        // is closer, than that end.
         for w in path.windows(2) {
             let n = ((w[1] - w[0]).norm() / 0.005).ceil() as usize;
             for j in 0..=n {
                 let p = w[0] + (w[1] - w[0]) * (j as f64 / n.max(1) as f64);
-                assert!(gap(&p) >= least - 1e-6, "{} < {least}", gap(&p));
+                let least = [a, b]
+                    .iter()
+                    .filter(|e| (p - **e).norm() <= TRANSIT_END_ZONE_M)
+                    .fold(clearance, |l, e| l.min(gap(e)));
+                assert!(gap(&p) >= least - 1e-6, "{} < {least} at {p:?}", gap(&p));
             }
         }
     }
