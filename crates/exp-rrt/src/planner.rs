@@ -687,9 +687,10 @@ impl ExpRrtPlanner {
 
     /// Whether the robot's bounding disc at `robot` keeps the transit's object clearance
     /// ([`TransitConfig::object_clearance_m`]) from the object at `object`. A transit from
-    /// a closer start may come as close as its start all the way (the nearer-end rule of
-    /// [`DiscSpace::for_transit`]), so execution backs the robot off after a push until this
-    /// holds, where the way behind is clear.
+    /// a closer start may come as close as its start within
+    /// [`crate::transit::TRANSIT_END_ZONE_M`] of it (see [`DiscSpace::for_transit`]), so
+    /// execution backs the robot off after a push until this holds, where the way behind
+    /// is clear.
     #[must_use]
     pub fn robot_clear_of_object(
         &self,

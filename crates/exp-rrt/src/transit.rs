@@ -7,8 +7,11 @@
 //! in one parry2d test per nearby obstacle: no spacing to choose. Along a transit the disc
 //! keeps [`TransitConfig::object_clearance_m`] from the object (the robot's tracking error
 //! must not bump it), except that a transit may start and end closer, in contact even (the
-//! robot has just pushed the object and will push it next): it never comes closer to the
-//! object than its nearer end does (see [`DiscSpace::for_transit`]). Against the map the
+//! robot has just pushed the object and will push it next): within
+//! [`TRANSIT_END_ZONE_M`] (0.5 m) of such an end it may stay as close as that end, never
+//! closer, and beyond it keeps the whole clearance (see [`DiscSpace::for_transit`]; measured
+//! in exp-lab's benchmark, letting a whole transit run at its nearer end's closeness made
+//! the robot bump the object in 208 re-plans of 240 runs, this rule in 40). Against the map the
 //! disc may keep a clearance too ([`DiscSpace::with_obstacle_clearance`]);
 //! [`crate::ExpRrtPlanner`] applies [`TransitConfig::obstacle_clearance_m`] that way, and
 //! moves a robot that starts closer than that straight out first. A [`DiscSpace`] built
@@ -93,8 +96,8 @@ pub struct TransitConfig {
     /// The distance the robot's disc keeps from the object along a transit, metres
     /// (default 0.05): the robot follows its path with a tracking error of a few
     /// centimetres, and a transit that grazes the object moves it (which execution then
-    /// has to re-plan for). Where a transit starts or ends closer, it may come as close as
-    /// its nearer end along the way, no closer.
+    /// has to re-plan for). Where a transit starts or ends closer, it may stay as close as
+    /// that end within [`TRANSIT_END_ZONE_M`] of it, no closer.
     pub object_clearance_m: f64,
     /// The distance the robot's disc keeps from the map's obstacles and bounds along a
     /// transit, metres (default 0.03): the robot tracks its path to within a few
