@@ -111,12 +111,8 @@ fn parse_variant(s: &str) -> anyhow::Result<Variant> {
 }
 
 fn load_maps(dir: &Path) -> anyhow::Result<Vec<Map>> {
-    let mut paths: Vec<PathBuf> = std::fs::read_dir(dir)
-        .with_context(|| format!("cannot read map directory {}", dir.display()))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    paths.sort();
+    let paths = Map::files_in(dir)
+        .with_context(|| format!("cannot read map directory {}", dir.display()))?;
     anyhow::ensure!(!paths.is_empty(), "no *.toml maps in {}", dir.display());
     paths
         .iter()

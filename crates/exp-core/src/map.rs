@@ -199,6 +199,22 @@ impl Map {
         Self::parse(text, Path::new("<string>"))
     }
 
+    /// The map files (`*.toml`) in `dir`, sorted by name, as `fixtures/maps` holds them.
+    /// Errors name the directory.
+    pub fn files_in(dir: impl AsRef<Path>) -> Result<Vec<PathBuf>> {
+        let dir = dir.as_ref();
+        let entries = std::fs::read_dir(dir).map_err(|source| Error::Io {
+            path: dir.to_owned(),
+            source,
+        })?;
+        let mut paths: Vec<PathBuf> = entries
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+            .collect();
+        paths.sort();
+        Ok(paths)
+    }
+
     /// Reads, parses and validates a map file. Errors name the file.
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
@@ -374,6 +390,20 @@ mod tests {
         Map::from_toml_str(&format!("{HEAD}{body}"))
             .unwrap_err()
             .to_string()
+    }
+
+    #[test]
+    fn files_in_lists_the_toml_maps_sorted_and_names_a_missing_directory() {
+        let dir = std::env::temp_dir().join(format!("exp-core-maps-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for name in ["b.toml", "a.toml", "notes.txt"] {
+            std::fs::write(dir.join(name), HEAD).unwrap();
+        }
+        let files = Map::files_in(&dir).unwrap();
+        assert_eq!(files, vec![dir.join("a.toml"), dir.join("b.toml")]);
+        std::fs::remove_dir_all(&dir).unwrap();
+        let e = Map::files_in(&dir).unwrap_err().to_string();
+        assert!(e.contains("exp-core-maps"), "{e}");
     }
 
     #[test]

@@ -118,11 +118,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .find_map(|a| a.strip_prefix("--goal-bias="))
         .map_or(Ok(0.2), str::parse)?;
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/maps");
-    let mut paths: Vec<_> = std::fs::read_dir(&dir)?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    paths.sort();
+    let paths = Map::files_in(&dir)?;
     let library = kinematic_library(&KinematicSpec::default());
     println!("map        runs  success  time p50/p95 ms  pushes  nodes p50  checks p50");
     let (mut all_ms, mut all_pushes, mut all_nodes, mut all_checks, mut all_found) =

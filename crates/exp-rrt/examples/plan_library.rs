@@ -70,11 +70,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let with_robot = !flags.iter().any(|a| *a == "--no-robot");
     let library = exp_store::load_library(&library_path)?;
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/maps");
-    let mut paths: Vec<_> = std::fs::read_dir(&dir)?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    paths.sort();
+    let paths = Map::files_in(&dir)?;
     let mut config = ExpRrtConfig {
         transits,
         ..ExpRrtConfig::default()

@@ -20,11 +20,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let transits = !args.iter().any(|a| a == "--no-transits");
     let guide = !args.iter().any(|a| a == "--no-guide");
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/maps");
-    let mut paths: Vec<_> = std::fs::read_dir(&dir)?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    paths.sort();
+    let paths = Map::files_in(&dir)?;
     let library = kinematic_library(&KinematicSpec::default());
     let mut config = ExpRrtConfig {
         transits,

@@ -10,13 +10,11 @@ pub fn maps_dir() -> std::path::PathBuf {
 
 /// The six shipped maps, sorted by name.
 pub fn shipped_maps() -> Vec<Map> {
-    let mut paths: Vec<_> = std::fs::read_dir(maps_dir())
+    Map::files_in(maps_dir())
         .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    paths.sort();
-    paths.iter().map(|p| Map::load(p).unwrap()).collect()
+        .iter()
+        .map(|p| Map::load(p).unwrap())
+        .collect()
 }
 
 /// The synthetic chair library.
