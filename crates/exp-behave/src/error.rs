@@ -5,7 +5,7 @@
 #[non_exhaustive]
 pub enum Error {
     /// The world (simulator or robot driver) reported a fault.
-    #[error("world: {0}")]
+    #[error("the world failed")]
     World(#[source] Box<dyn std::error::Error + Send + Sync>),
     /// A push whose line of motion does not meet the object's footprint.
     #[error("a push toward {direction_rad:.3} rad with offset {offset_m:.3} m misses the object")]

@@ -1247,20 +1247,9 @@ fn note_replan(
     true
 }
 
-/// The error and its sources, `: `-separated; a source whose text the message already ends
-/// with (`"no plan found: {failure}"`) is not repeated.
+/// The error and its sources, `: `-separated.
 fn plan_error_text(e: &PlanError) -> String {
-    let mut s = e.to_string();
-    let mut src = std::error::Error::source(e);
-    while let Some(inner) = src {
-        let text = inner.to_string();
-        if !s.ends_with(&text) {
-            s.push_str(": ");
-            s.push_str(&text);
-        }
-        src = inner.source();
-    }
-    s
+    exp_core::ErrorChain(e).to_string()
 }
 
 #[cfg(test)]
@@ -1276,7 +1265,7 @@ mod tests {
             best: None,
         };
         let text = plan_error_text(&e);
-        assert_eq!(text, e.to_string());
+        assert!(text.starts_with("no plan found: "), "{text}");
         assert_eq!(text.matches("cannot grow").count(), 1, "{text}");
     }
 

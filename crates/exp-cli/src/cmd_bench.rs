@@ -111,12 +111,11 @@ fn parse_variant(s: &str) -> anyhow::Result<Variant> {
 }
 
 fn load_maps(dir: &Path) -> anyhow::Result<Vec<Map>> {
-    let paths = Map::files_in(dir)
-        .with_context(|| format!("cannot read map directory {}", dir.display()))?;
+    let paths = Map::files_in(dir).context("cannot list the maps")?;
     anyhow::ensure!(!paths.is_empty(), "no *.toml maps in {}", dir.display());
     paths
         .iter()
-        .map(|p| Map::load(p).with_context(|| format!("invalid map {}", p.display())))
+        .map(|p| Map::load(p).context("invalid map"))
         .collect()
 }
 
@@ -157,8 +156,7 @@ fn eval(a: &EvalArgs) -> anyhow::Result<()> {
             .as_ref()
             .map(|d| d.join(format!("{}.mcap", spec.name)));
         let library = match &cached {
-            Some(p) if p.exists() => exp_store::load_library(p)
-                .with_context(|| format!("cannot read library {}", p.display()))?,
+            Some(p) if p.exists() => exp_store::load_library(p).context("cannot read library")?,
             _ => {
                 let pb = progress::bar(
                     planned_runs(&explore) as u64,

@@ -39,8 +39,7 @@ fn demo_library(
     spec: &ObjectSpec,
 ) -> anyhow::Result<(exp_core::Library, Option<exp_behave::explore::Exploration>)> {
     if let Some(path) = &a.library {
-        let lib = exp_store::load_library(path)
-            .with_context(|| format!("cannot read library {}", path.display()))?;
+        let lib = exp_store::load_library(path).context("cannot read library")?;
         return Ok((lib, None));
     }
     let cfg = ExploreConfig::default();

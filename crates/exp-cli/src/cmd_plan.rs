@@ -67,10 +67,8 @@ fn ms(d: std::time::Duration) -> f64 {
 }
 
 pub fn run(args: &PlanArgs) -> anyhow::Result<()> {
-    let map =
-        Map::load(&args.map).with_context(|| format!("invalid map {}", args.map.display()))?;
-    let library = exp_store::load_library(&args.library)
-        .with_context(|| format!("cannot read library {}", args.library.display()))?;
+    let map = Map::load(&args.map).context("invalid map")?;
+    let library = exp_store::load_library(&args.library).context("cannot read library")?;
     let mut config = ExpRrtConfig {
         transits: !args.no_transits,
         ..ExpRrtConfig::default()
@@ -91,7 +89,7 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<()> {
         &mut rng_from_seed(args.seed),
     );
     if let Err(e @ PlanError::InvalidPose { .. }) = &report.result {
-        bail!("{e} (map {})", args.map.display());
+        bail!("{} (map {})", exp_core::ErrorChain(e), args.map.display());
     }
     if let Some(path) = &args.svg {
         let fig = exp_viz::draw::Figure {
@@ -110,7 +108,7 @@ pub fn run(args: &PlanArgs) -> anyhow::Result<()> {
             &title,
         );
         if let Err(e) = &report.result {
-            scene.note(e.to_string());
+            scene.note(exp_core::ErrorChain(e).to_string());
         }
         exp_viz::write_svg(path, &scene.to_svg(), true)
             .with_context(|| format!("cannot write the picture {}", path.display()))?;
@@ -165,7 +163,11 @@ fn to_json(report: &PlanReport, map: &Map, object: &str, seed: u64) -> Value {
                 }),
                 _ => Value::Null,
             };
-            (Vec::new(), Value::String(e.to_string()), best)
+            (
+                Vec::new(),
+                Value::String(exp_core::ErrorChain(e).to_string()),
+                best,
+            )
         }
     };
     json!({
@@ -210,7 +212,12 @@ fn print_text(report: &PlanReport) {
             }
         }
         Err(e) => {
-            outln!("{e}; {} nodes, {:.2} ms", s.nodes, ms(s.total_time));
+            outln!(
+                "{}; {} nodes, {:.2} ms",
+                exp_core::ErrorChain(e),
+                s.nodes,
+                ms(s.total_time)
+            );
             if let PlanError::NotFound { best: Some(b), .. } = e {
                 let [x, y, t] = b.pose.to_array();
                 outln!(

@@ -52,9 +52,8 @@ pub struct RunArgs {
 pub fn run(a: &RunArgs) -> anyhow::Result<()> {
     let spec =
         ObjectSpec::resolve(&a.object).with_context(|| format!("unknown object `{}`", a.object))?;
-    let mut library = exp_store::load_library(&a.library)
-        .with_context(|| format!("cannot read library {}", a.library.display()))?;
-    let map = Map::load(&a.map).with_context(|| format!("cannot read map {}", a.map.display()))?;
+    let mut library = exp_store::load_library(&a.library).context("cannot read library")?;
+    let map = Map::load(&a.map).context("invalid map")?;
     let mut opts = RunOptions {
         seed: a.seed,
         ..RunOptions::default()

@@ -165,8 +165,8 @@ pub fn run_import(a: ImportArgs) -> anyhow::Result<()> {
         None
     };
     let extended = base.is_some();
-    let imported = exp_store::import_log_into(&a.log, &opts, base)
-        .with_context(|| format!("cannot import {}", a.log.display()))?;
+    let imported =
+        exp_store::import_log_into(&a.log, &opts, base).context("cannot import the log")?;
     exp_store::save_library(&a.out, &imported.library)
         .with_context(|| format!("cannot save {}", a.out.display()))?;
     let r = &imported.report;
@@ -208,8 +208,7 @@ pub fn run_import(a: ImportArgs) -> anyhow::Result<()> {
 }
 
 fn load(path: &Path) -> anyhow::Result<(Library, FileInfo)> {
-    exp_store::load_library_with_info(path)
-        .with_context(|| format!("cannot read library {}", path.display()))
+    exp_store::load_library_with_info(path).context("cannot read library")
 }
 
 fn provenance_text(p: &Provenance) -> String {

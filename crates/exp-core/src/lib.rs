@@ -64,7 +64,7 @@ mod uncertainty;
 mod world;
 
 pub use action::Action;
-pub use error::{Error, Result};
+pub use error::{Error, ErrorChain, Result};
 pub use frame::{Frame, Global, Object, Robot, Se2, Stationary, wrap_angle};
 pub use geometry::{ConvexPart, Footprint, aabb_inside, placed_aabb, shapes_intersect};
 pub use library::{Experience, Library, Provenance};

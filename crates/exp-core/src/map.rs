@@ -227,6 +227,10 @@ impl Map {
                 what: format!("{}: {what}", path.display()),
                 reason,
             },
+            Error::NonFinite { what, value } => Error::Invalid {
+                what: format!("{}: {what}", path.display()),
+                reason: format!("not a finite number ({value})"),
+            },
             other => other,
         })
     }
@@ -387,9 +391,8 @@ mod tests {
     const HEAD: &str = "name = \"t\"\n[bounds]\nmin = [0.0, 0.0]\nmax = [10.0, 10.0]\n";
 
     fn err(body: &str) -> String {
-        Map::from_toml_str(&format!("{HEAD}{body}"))
-            .unwrap_err()
-            .to_string()
+        let e = Map::from_toml_str(&format!("{HEAD}{body}")).unwrap_err();
+        crate::ErrorChain(&e).to_string()
     }
 
     #[test]
@@ -404,6 +407,39 @@ mod tests {
         std::fs::remove_dir_all(&dir).unwrap();
         let e = Map::files_in(&dir).unwrap_err().to_string();
         assert!(e.contains("exp-core-maps"), "{e}");
+    }
+
+    #[test]
+    fn every_load_error_names_the_file() {
+        let dir = std::env::temp_dir().join(format!("exp-core-load-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let bodies = [
+            ("toml", "name = "),
+            (
+                "nan",
+                "[[obstacles]]\nkind = \"circle\"\ncenter = [nan, 1.0]\nradius = 0.5\n",
+            ),
+            ("blob", "[[obstacles]]\nkind = \"blob\"\n"),
+        ];
+        for (name, body) in bodies {
+            let path = dir.join(format!("{name}.toml"));
+            let text = if name == "toml" {
+                body.to_owned()
+            } else {
+                format!("{HEAD}{body}")
+            };
+            std::fs::write(&path, text).unwrap();
+            let e = Map::load(&path).unwrap_err();
+            // The message alone (without its source) says which file.
+            assert!(
+                e.to_string().contains(&*path.to_string_lossy()),
+                "{name}: {e}"
+            );
+        }
+        let missing = dir.join("missing.toml");
+        let e = Map::load(&missing).unwrap_err();
+        assert_eq!(e.to_string(), format!("cannot read {}", missing.display()));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -220,7 +220,7 @@ impl TrialResult {
             first_plan_nodes: 0,
             final_dist_m: p.start.distance(&p.goal),
             final_yaw_rad: p.start.angle_to(&p.goal),
-            failure: Some(format!("not started: {e}")),
+            failure: Some(format!("not started: {}", exp_core::ErrorChain(&e))),
             sim_secs: 0.0,
             final_object: p.start.to_array(),
             replan_reasons: BTreeMap::new(),

@@ -569,7 +569,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     ];
     for (name, description, obs) in maps {
         let text = to_toml(name, description, &obs);
-        let map = Map::from_toml_str(&text).map_err(|e| format!("{name}: {e}"))?;
+        let map = Map::from_toml_str(&text)
+            .map_err(|e| format!("{name}: {}", exp_core::ErrorChain(&e)))?;
         let path = out.join(format!("{name}.toml"));
         std::fs::write(&path, &text)?;
         println!("{}: {} obstacles", path.display(), map.obstacles.len());

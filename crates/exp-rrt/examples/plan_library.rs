@@ -139,11 +139,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 Err(e) => {
                     if flags.iter().any(|a| *a == "--why") {
                         eprintln!(
-                            "{} #{i}: {:?} -> {:?} robot {:?}: {e}",
+                            "{} #{i}: {:?} -> {:?} robot {:?}: {}",
                             map.name,
                             p.start.to_array(),
                             p.goal.to_array(),
-                            robot.map(|r| r.to_array())
+                            robot.map(|r| r.to_array()),
+                            exp_core::ErrorChain(&e)
                         );
                     }
                 }

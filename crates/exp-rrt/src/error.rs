@@ -125,7 +125,7 @@ pub struct Approach {
 #[non_exhaustive]
 pub enum PlanError {
     /// A start or goal pose is invalid; no search was run.
-    #[error("invalid {role} pose {pose:?}: {problem}")]
+    #[error("invalid {role} pose {pose:?}")]
     InvalidPose {
         /// Which pose.
         role: PoseRole,
@@ -136,7 +136,7 @@ pub enum PlanError {
         problem: PoseProblem,
     },
     /// The search ended without reaching the goal region.
-    #[error("no plan found: {failure}")]
+    #[error("no plan found")]
     NotFound {
         /// Why the search stopped.
         #[source]

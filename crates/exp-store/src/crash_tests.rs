@@ -138,6 +138,7 @@ fn a_failed_save_cleans_up_its_temporary_file() {
     let path = dir.path().join("lib.mcap");
     let bytes = format::encode_library(&path, &library(1, 3)).unwrap();
     let err = atomic::write_atomic(&path, &bytes, &mut FailWrite).unwrap_err();
-    assert!(err.to_string().contains("disk full"), "{err}");
+    let text = exp_core::ErrorChain(&err).to_string();
+    assert!(text.contains("disk full"), "{text}");
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
 }

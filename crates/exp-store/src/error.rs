@@ -12,7 +12,7 @@ use std::path::PathBuf;
 #[non_exhaustive]
 pub enum Error {
     /// The operating system refused a file operation.
-    #[error("{path}: cannot {op}: {source}")]
+    #[error("{path}: cannot {op}")]
     Io {
         /// The file or directory.
         path: PathBuf,
@@ -42,7 +42,7 @@ pub enum Error {
         size: u64,
     },
     /// The MCAP reader rejected the file's structure.
-    #[error("{path}: corrupt MCAP file while reading {part}: {source}")]
+    #[error("{path}: corrupt MCAP file while reading {part}")]
     Mcap {
         /// The file.
         path: PathBuf,
@@ -148,7 +148,7 @@ pub enum Error {
         problem: String,
     },
     /// An experience record does not decode.
-    #[error("{path}: experience record {index} does not decode: {source}")]
+    #[error("{path}: experience record {index} does not decode")]
     BadRecord {
         /// The file.
         path: PathBuf,
@@ -159,7 +159,7 @@ pub enum Error {
         source: bincode::error::DecodeError,
     },
     /// An experience record decodes but its content is invalid.
-    #[error("{path}: experience record {index} (id {id}) is invalid: {source}")]
+    #[error("{path}: experience record {index} (id {id}) is invalid")]
     BadExperience {
         /// The file.
         path: PathBuf,
@@ -194,7 +194,7 @@ pub enum Error {
         found: u64,
     },
     /// The library as a whole is invalid (duplicate ids, bad footprints).
-    #[error("{path}: invalid library: {source}")]
+    #[error("{path}: invalid library")]
     InvalidLibrary {
         /// The file.
         path: PathBuf,
@@ -203,7 +203,7 @@ pub enum Error {
         source: Box<exp_core::Error>,
     },
     /// Writing MCAP failed (the bytes go to memory first, so this is not an OS error).
-    #[error("{path}: cannot write MCAP: {source}")]
+    #[error("{path}: cannot write MCAP")]
     McapWrite {
         /// The file being written.
         path: PathBuf,
@@ -212,7 +212,7 @@ pub enum Error {
         source: Box<mcap::McapError>,
     },
     /// An experience could not be encoded (a value bincode cannot represent).
-    #[error("cannot encode experience {id}: {source}")]
+    #[error("cannot encode experience {id}")]
     Encode {
         /// The experience id.
         id: u32,
@@ -260,7 +260,7 @@ pub enum Error {
         available: Vec<TopicInfo>,
     },
     /// A message on a topic does not decode as its declared type.
-    #[error("{path}: message on {topic:?} at log time {log_time_ns} ns does not decode: {source}")]
+    #[error("{path}: message on {topic:?} at log time {log_time_ns} ns does not decode")]
     BadMessage {
         /// The log file.
         path: PathBuf,
@@ -314,7 +314,7 @@ pub enum Error {
         samples: usize,
     },
     /// A value passed to a log writer is not valid (a non-finite number).
-    #[error("{path}: cannot log {what}: {source}")]
+    #[error("{path}: cannot log {what}")]
     BadLogValue {
         /// The log file.
         path: PathBuf,
@@ -361,7 +361,7 @@ pub enum MessageError {
         at: usize,
     },
     /// A JSON message that does not parse into the expected shape.
-    #[error("JSON: {0}")]
+    #[error("invalid JSON")]
     Json(#[from] serde_json::Error),
     /// A number that is NaN or infinite, or a zero quaternion.
     #[error("{field} is not usable: {value}")]

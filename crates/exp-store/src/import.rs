@@ -829,7 +829,8 @@ fn read_streams(path: &Path, bytes: &[u8], topics: &LogTopics) -> Result<Streams
             Err(e) => {
                 let e = e.into_error(path, 0, MAX_LOG_CHUNK_BYTES);
                 warnings.push(format!(
-                    "the log is truncated or damaged ({e}); read the messages before the damage"
+                    "the log is truncated or damaged ({}); read the messages before the damage",
+                    exp_core::ErrorChain(&e)
                 ));
             }
         }

@@ -13,7 +13,7 @@ pub enum Error {
         reason: String,
     },
     /// A file that could not be written.
-    #[error("{path}: {source}")]
+    #[error("cannot write {path}")]
     Io {
         /// The file.
         path: PathBuf,

@@ -293,7 +293,7 @@ fn a_library_of_another_format_or_with_swapped_frames_is_rejected() {
             bincode::serde::encode_to_vec(&rec, bincode_cfg()).unwrap()
         },
     );
-    let msg = decode_err("swapped.mcap", &swapped).to_string();
+    let msg = exp_core::ErrorChain(&decode_err("swapped.mcap", &swapped)).to_string();
     assert!(
         msg.contains("swapped.mcap: experience record 0 (id 0) is invalid")
             && msg.contains("robot_from_object"),
@@ -385,7 +385,8 @@ fn saving_an_invalid_library_is_refused_and_leaves_the_file() {
     let mut bad = lib.clone();
     bad.experiences[1].id = bad.experiences[0].id;
     let err = save_library(&path, &bad).unwrap_err();
-    assert!(err.to_string().contains("appears more than once"), "{err}");
+    let text = exp_core::ErrorChain(&err).to_string();
+    assert!(text.contains("appears more than once"), "{text}");
     assert_eq!(load_library(&path).unwrap(), lib);
     let msg = save_library(&dir.path().join("no/such/dir/lib.mcap"), &lib)
         .unwrap_err()
