@@ -141,6 +141,19 @@ pub struct ExecuteConfig {
     /// usual and no escape is made); the escape should check with the bare footprint.
     #[serde(default)]
     pub escape: bool,
+    /// Guarded pushes (with monitoring on): a push stops at once, and execution re-plans
+    /// from where the object comes to rest ([`ReplanReason::Guarded`]), when the object's or
+    /// the robot's footprint comes closer than this to an obstacle or the map bounds,
+    /// metres, and closer than it was when the push began (less 5 mm, so that a push
+    /// planned to start beside a wall is not stopped for being there). The learned
+    /// outcomes are checked before a push; this watches the push itself, for the rare
+    /// push that runs far outside them into the furniture. Default 0.02; 0 turns it off.
+    #[serde(default = "default_guard")]
+    pub guard_m: f64,
+}
+
+fn default_guard() -> f64 {
+    0.02
 }
 
 fn default_alternatives() -> usize {
@@ -179,6 +192,7 @@ impl Default for ExecuteConfig {
             homing_pushes: 2,
             push_alternatives: 3,
             escape: false,
+            guard_m: default_guard(),
         }
     }
 }
@@ -241,6 +255,9 @@ pub enum ReplanReason {
     /// An escape push out of a spot where no push was safe by the strict checks is done
     /// (see [`ExecuteConfig::escape`]): plan again.
     Escaped,
+    /// A push was stopped short because the object or the robot came too close to an
+    /// obstacle (see [`ExecuteConfig::guard_m`]).
+    Guarded,
 }
 
 /// Something that happened during execution, in order.
@@ -280,6 +297,10 @@ pub enum Event {
         /// the escape planner; see [`ExecuteConfig::escape`]).
         #[serde(default)]
         escape: bool,
+        /// Stopped short by the guard (see [`ExecuteConfig::guard_m`]): `observed` is where
+        /// the object came to rest after the stop.
+        #[serde(default)]
+        guarded: bool,
     },
     /// A re-plan was triggered at `object`.
     Replan {
@@ -434,7 +455,12 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             )?;
             let reason = match found {
                 None => break,
-                Some((chosen, PushOutcome::Pushed { start, after })) => {
+                Some((
+                    chosen,
+                    outcome @ (PushOutcome::Pushed { start, after }
+                    | PushOutcome::Guarded { start, after }),
+                )) => {
+                    let guarded = matches!(outcome, PushOutcome::Guarded { .. });
                     report.pushes += 1;
                     transit_required = false;
                     record_push(
@@ -446,13 +472,18 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                         None,
                         &floor,
                         cfg,
+                        guarded,
                     )?;
                     if at_goal(&after.object) {
                         report.failure = None;
                         report.success = true;
                         break;
                     }
-                    ReplanReason::Escaped
+                    if guarded {
+                        ReplanReason::Guarded
+                    } else {
+                        ReplanReason::Escaped
+                    }
                 }
                 Some((_, PushOutcome::Disturbed)) => ReplanReason::Disturbed,
                 Some((_, PushOutcome::Unsafe)) => ReplanReason::PushUnsafe,
@@ -546,8 +577,9 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                     break;
                 }
             }
-            let (start, after) = match outcome {
-                PushOutcome::Pushed { start, after } => (start, after),
+            let (start, after, guarded) = match outcome {
+                PushOutcome::Pushed { start, after } => (start, after, false),
+                PushOutcome::Guarded { start, after } => (start, after, true),
                 other => {
                     let reason = if matches!(other, PushOutcome::Disturbed) {
                         ReplanReason::Disturbed
@@ -579,10 +611,17 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                 Some(&target),
                 &floor,
                 cfg,
+                guarded,
             )?;
             if at_goal(&after.object) {
                 report.success = true;
                 break 'replan;
+            }
+            if guarded {
+                if !note_replan(&mut report, ReplanReason::Guarded, &after, cfg) {
+                    break 'replan;
+                }
+                continue 'replan;
             }
             // With tracking, the next push steers back toward the plan; drifting is judged
             // when it is chosen.
@@ -728,19 +767,93 @@ fn push_once<W: World, O: Observer + ?Sized>(
         tracing::info!("the push is no longer safe from where the object is after the transit");
         return Ok(PushOutcome::Unsafe);
     }
+    let (after, guarded) = replay_push(world, bare, sequence, cfg, observer)?;
+    if guarded {
+        return Ok(PushOutcome::Guarded { start, after });
+    }
+    Ok(PushOutcome::Pushed { start, after })
+}
+
+/// Replays the push's commands open loop (stopping early if the guard trips, see
+/// [`ExecuteConfig::guard_m`]), waits for rest and backs off. Returns the observation at
+/// rest and whether the guard stopped the push.
+fn replay_push<W: World, O: Observer + ?Sized>(
+    world: &mut W,
+    bare: &ExpRrtPlanner,
+    sequence: &exp_core::Sequence,
+    cfg: &ExecuteConfig,
+    observer: &mut O,
+) -> Result<(exp_core::Observation, bool)> {
     tracing::debug!(time_secs = world.observe().time_secs, "pushing");
+    let guard = PushGuard::new(bare, &world.observe(), cfg);
+    let mut guarded = false;
     for a in sequence.actions() {
         step(world, a, sequence.dt_secs(), observer).map_err(Error::world)?;
+        if guard.as_ref().is_some_and(|g| g.tripped(&world.observe())) {
+            guarded = true;
+            break;
+        }
     }
     tracing::debug!(
         time_secs = world.observe().time_secs,
+        guarded,
         "push commands done, settling"
     );
     let (after, _settled) =
         settle(world, sequence.dt_secs(), &cfg.rest, observer).map_err(Error::world)?;
     tracing::debug!(time_secs = after.time_secs, "settled");
     back_off(world, bare, cfg, observer)?;
-    Ok(PushOutcome::Pushed { start, after })
+    Ok((after, guarded))
+}
+
+/// Watches a push for the object or the robot coming too close to the obstacles (see
+/// [`ExecuteConfig::guard_m`]).
+struct PushGuard<'p> {
+    planner: &'p ExpRrtPlanner,
+    guard_m: f64,
+    /// The object's and the robot's clearance bounds: the guard, or less where the push
+    /// began closer than that.
+    object_floor: f64,
+    robot_floor: f64,
+}
+
+impl<'p> PushGuard<'p> {
+    /// Slack below the starting clearance before the guard trips, metres.
+    const SLACK_M: f64 = 0.005;
+
+    /// `None` when guarding is off (no monitoring, or `guard_m` 0).
+    fn new(
+        planner: &'p ExpRrtPlanner,
+        at: &exp_core::Observation,
+        cfg: &ExecuteConfig,
+    ) -> Option<Self> {
+        if !cfg.monitor || cfg.guard_m <= 0.0 {
+            return None;
+        }
+        let g = cfg.guard_m;
+        Some(Self {
+            planner,
+            guard_m: g,
+            object_floor: g.min(planner.object_clearance(&at.object, g) - Self::SLACK_M),
+            robot_floor: g.min(planner.robot_clearance(&at.robot, g) - Self::SLACK_M),
+        })
+    }
+
+    /// Whether the push must stop now.
+    fn tripped(&self, obs: &exp_core::Observation) -> bool {
+        let object = self.planner.object_clearance(&obs.object, self.guard_m);
+        let robot = self.planner.robot_clearance(&obs.robot, self.guard_m);
+        let tripped = object < self.object_floor || robot < self.robot_floor;
+        if tripped {
+            tracing::info!(
+                time_secs = obs.time_secs,
+                object_clearance_m = object,
+                robot_clearance_m = robot,
+                "the push came too close to an obstacle: stopped"
+            );
+        }
+        tripped
+    }
 }
 
 /// Follows one transit leg. Turning on the spot sweeps the robot's corners out to its
@@ -857,6 +970,14 @@ enum PushOutcome {
     Unsafe,
     /// The object moved during the transit.
     Disturbed,
+    /// The push was stopped short (see [`ExecuteConfig::guard_m`]); the object has come to
+    /// rest since.
+    Guarded {
+        /// The object's pose when the commands started.
+        start: Se2<Global, Object>,
+        /// The observation once the object came to rest.
+        after: exp_core::Observation,
+    },
 }
 
 /// The nearest pose, 5-30 cm away in one of 16 directions and at the same heading, where
@@ -1040,10 +1161,12 @@ fn record_push(
     target: Option<&Se2<Global, Object>>,
     floor: &Matrix3<f64>,
     cfg: &ExecuteConfig,
+    guarded: bool,
 ) -> Result<f64> {
     let (own, d2) = push_test(library, chosen, start, after, floor)?;
-    // Learning while working, after the test (which must not see this outcome).
-    if cfg.learn {
+    // Learning while working, after the test (which must not see this outcome). A push
+    // stopped short is not the experience's outcome.
+    if cfg.learn && !guarded {
         learn_outcome(library, chosen, start, &after.object);
     }
     report.events.push(Event::Pushed {
@@ -1055,6 +1178,7 @@ fn record_push(
         observed: after.object.to_array(),
         mahalanobis_sq: d2,
         escape: target.is_none(),
+        guarded,
     });
     Ok(d2)
 }
@@ -1164,8 +1288,9 @@ fn timed_plan<'p>(
 ) -> Option<(Plan, &'p ExpRrtPlanner, bool)> {
     let started = Instant::now();
     let mut last_error = None;
-    for planner in planners {
+    for (index, planner) in planners.iter().enumerate() {
         *hemmed_in = false;
+        let attempt = Instant::now();
         // A robot still touching the object is no valid transit start; execution plans
         // the first transit itself then.
         let robot = planner
@@ -1193,6 +1318,13 @@ fn timed_plan<'p>(
             planned = planner.plan(obs.object, None, *goal, rng);
             with_transit = false;
         }
+        tracing::debug!(
+            planner = index,
+            with_transit,
+            found = planned.is_ok(),
+            ms = attempt.elapsed().as_secs_f64() * 1e3,
+            "plan attempt"
+        );
         match planned {
             Ok(plan) => {
                 let ms = started.elapsed().as_secs_f64() * 1e3;

@@ -51,11 +51,11 @@ struct EvalArgs {
     #[arg(long)]
     jobs: Option<usize>,
     /// Configurations, comma-separated: full, no-sigma, no-replan, with-variance-filter,
-    /// no-tracking, no-outcome-floor, no-escape, no-guide.
+    /// no-tracking, no-outcome-floor, no-escape, no-guide, no-guard.
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "full,no-sigma,no-replan,with-variance-filter,no-tracking,no-outcome-floor,no-escape,no-guide"
+        default_value = "full,no-sigma,no-replan,with-variance-filter,no-tracking,no-outcome-floor,no-escape,no-guide,no-guard"
     )]
     variants: Vec<String>,
     /// Replays per sequence when learning.

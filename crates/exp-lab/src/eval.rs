@@ -54,11 +54,14 @@ pub enum Variant {
     /// the push trees or the robot's transit trees (see [`exp_rrt::ExpRrtConfig::guide`]
     /// and [`exp_rrt::TransitConfig::guide`]).
     NoGuide,
+    /// Pushes not guarded: a push runs to its end even when the object or the robot comes
+    /// within [`exp_behave::execute::ExecuteConfig::guard_m`] of an obstacle.
+    NoGuard,
 }
 
 impl Variant {
     /// All variants, full first.
-    pub const ALL: [Variant; 8] = [
+    pub const ALL: [Variant; 9] = [
         Variant::Full,
         Variant::NoSigma,
         Variant::NoReplan,
@@ -67,6 +70,7 @@ impl Variant {
         Variant::NoOutcomeFloor,
         Variant::NoEscape,
         Variant::NoGuide,
+        Variant::NoGuard,
     ];
 
     /// The name used in reports.
@@ -81,6 +85,7 @@ impl Variant {
             Variant::NoOutcomeFloor => "no-outcome-floor",
             Variant::NoEscape => "no-escape",
             Variant::NoGuide => "no-guide",
+            Variant::NoGuard => "no-guard",
         }
     }
 
@@ -102,6 +107,7 @@ impl Variant {
                 opts.planner.guide = None;
                 opts.planner.transit.guide = None;
             }
+            Variant::NoGuard => opts.execute.guard_m = 0.0,
         }
     }
 }

@@ -1,9 +1,9 @@
 use exp_behave::explore::{
-    CommandProfile, ExploreConfig, PushSpec, commands, explore, push_specs, start_pose,
+    CommandProfile, ExploreConfig, PushSpec, commands, push_specs, start_pose,
 };
 use exp_core::{ConvexPart, Footprint, Se2};
 
-use crate::toy::{OBJECT_R, ROBOT_R, Toy};
+use crate::toy::{OBJECT_R, ROBOT_R, explore_toy};
 
 fn small_cfg() -> ExploreConfig {
     ExploreConfig {
@@ -124,18 +124,8 @@ fn commands_hold_the_push_then_ramp_down_linearly() {
 
 #[test]
 fn exploration_learns_where_pushes_go() {
-    let (obj, rob) = footprints();
     let cfg = small_cfg();
-    let ex = explore(
-        |s| Ok::<_, std::convert::Infallible>(Toy::new(s.object, s.robot, s.seed, 0.0)),
-        &obj,
-        &rob,
-        &cfg,
-        3,
-        "toy",
-        &|_| {},
-    )
-    .unwrap();
+    let ex = explore_toy(&cfg, 3, 0.0);
     assert_eq!(ex.pushes_tried, push_specs(&cfg).len());
     assert_eq!(ex.experiences.len(), 8);
     for e in &ex.experiences {
@@ -167,25 +157,13 @@ fn exploration_learns_where_pushes_go() {
 
 #[test]
 fn replays_capture_spread_and_are_deterministic_across_thread_counts() {
-    let (obj, rob) = footprints();
     let cfg = small_cfg();
     let run = |threads| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
             .unwrap()
-            .install(|| {
-                explore(
-                    |s| Ok::<_, std::convert::Infallible>(Toy::new(s.object, s.robot, s.seed, 0.2)),
-                    &obj,
-                    &rob,
-                    &cfg,
-                    11,
-                    "toy",
-                    &|_| {},
-                )
-                .unwrap()
-            })
+            .install(|| explore_toy(&cfg, 11, 0.2))
     };
     let one = run(1);
     let two = run(2);
@@ -197,16 +175,7 @@ fn replays_capture_spread_and_are_deterministic_across_thread_counts() {
             .all(|e| e.outcome.covariance().abs().max() > 1e-8)
     );
     // Another seed, another result.
-    let other = explore(
-        |s| Ok::<_, std::convert::Infallible>(Toy::new(s.object, s.robot, s.seed, 0.2)),
-        &obj,
-        &rob,
-        &cfg,
-        12,
-        "toy",
-        &|_| {},
-    )
-    .unwrap();
+    let other = explore_toy(&cfg, 12, 0.2);
     assert_ne!(one.experiences[0].outcome, other.experiences[0].outcome);
     let _ = Se2::<exp_core::Global, exp_core::Object>::identity();
 }

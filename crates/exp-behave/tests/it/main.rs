@@ -2,5 +2,6 @@
 #![allow(clippy::unwrap_used, missing_docs)]
 
 mod control;
+mod execute;
 mod explore;
 mod toy;

@@ -76,3 +76,22 @@ impl World for Toy {
         Ok(())
     }
 }
+
+/// Self-exploration of the toy disc object by the toy disc robot, each world's slip drawn
+/// from `(-spread, spread)`.
+pub fn explore_toy(
+    cfg: &exp_behave::explore::ExploreConfig,
+    seed: u64,
+    spread: f64,
+) -> exp_behave::explore::Exploration {
+    exp_behave::explore::explore(
+        |s| Ok::<_, std::convert::Infallible>(Toy::new(s.object, s.robot, s.seed, spread)),
+        &exp_core::Footprint::circle(OBJECT_R).unwrap(),
+        &exp_core::Footprint::circle(ROBOT_R).unwrap(),
+        cfg,
+        seed,
+        "toy",
+        &|_| {},
+    )
+    .unwrap()
+}

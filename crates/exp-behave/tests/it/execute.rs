@@ -1,0 +1,119 @@
+//! Execution over the toy world: guarded pushes.
+
+use exp_behave::execute::{Event, ExecuteConfig, ReplanReason, execute};
+use exp_behave::explore::ExploreConfig;
+use exp_core::rng::rng_from_seed;
+use exp_core::{Footprint, Global, Library, Map, Object, Robot, Se2};
+use exp_rrt::{ExpRrtConfig, ExpRrtPlanner};
+
+use crate::toy::{OBJECT_R, ROBOT_R, Toy, explore_toy};
+
+/// A library learned in a toy world without slip: every push goes straight ahead.
+fn straight_library() -> Library {
+    let cfg = ExploreConfig {
+        directions: 8,
+        durations_secs: vec![1.0, 2.0],
+        turns: vec![],
+        replays: 3,
+        ..ExploreConfig::default()
+    };
+    let ex = explore_toy(&cfg, 5, 0.0);
+    let (obj, rob) = (
+        Footprint::circle(OBJECT_R).unwrap(),
+        Footprint::circle(ROBOT_R).unwrap(),
+    );
+    let mut lib = Library::new("toy", obj, rob);
+    lib.experiences = ex.experiences;
+    lib
+}
+
+/// The lowest clearance of the object and of the robot from the wall over a run in a toy
+/// world whose object slips sideways toward the wall (which the toy object passes through,
+/// so contact shows as zero clearance), and the re-plans the guard made.
+fn run_beside_a_wall(guard_m: f64) -> (f64, f64, usize) {
+    let library = straight_library();
+    // A wall 0.15 m beside the object (its centre line 0.45 m from the wall's face).
+    let map = Map::from_toml_str(
+        "name = \"wall\"\n[bounds]\nmin = [0.0, 0.0]\nmax = [10.0, 4.0]\n\
+         [[obstacles]]\nkind = \"polygon\"\npoints = [[0.5, 1.65], [9.5, 1.65], [9.5, 1.85], [0.5, 1.85]]\n",
+    )
+    .unwrap();
+    let planner_cfg = ExpRrtConfig {
+        max_nodes: 3000,
+        ..ExpRrtConfig::default()
+    };
+    let planner = ExpRrtPlanner::new(&library, &map, planner_cfg).unwrap();
+    let start = Se2::<Global, Object>::new(2.0, 1.2, 0.0).unwrap();
+    let robot = Se2::<Global, Robot>::new(1.2, 1.2, 0.0).unwrap();
+    let goal = Se2::<Global, Object>::new(7.0, 1.2, 0.0).unwrap();
+    let mut world = Toy::new(start, robot, 1, 0.0);
+    // Pushed along +x, the object drifts 1.2 m toward the wall per metre.
+    world.slip = 1.2;
+    let cfg = ExecuteConfig {
+        guard_m,
+        max_replans: 12,
+        ..ExecuteConfig::default()
+    };
+    let (mut object_min, mut robot_min) = (f64::INFINITY, f64::INFINITY);
+    let mut observer = |o: &exp_core::Observation, _: &exp_core::Action| {
+        object_min = object_min.min(planner.object_clearance(&o.object, 1.0));
+        robot_min = robot_min.min(planner.robot_clearance(&o.robot, 1.0));
+    };
+    let mut lib = library.clone();
+    let report = execute(
+        &mut world,
+        &[&planner],
+        &mut lib,
+        goal,
+        &cfg,
+        &mut rng_from_seed(3),
+        &mut observer,
+    )
+    .unwrap();
+    let guarded = report
+        .events
+        .iter()
+        .filter(|e| {
+            matches!(
+                e,
+                Event::Replan {
+                    reason: ReplanReason::Guarded,
+                    ..
+                }
+            )
+        })
+        .count();
+    let stopped = report
+        .events
+        .iter()
+        .filter(|e| matches!(e, Event::Pushed { guarded: true, .. }))
+        .count();
+    assert_eq!(guarded, stopped, "{report:?}");
+    (object_min, robot_min, guarded)
+}
+
+/// The planner trusts pushes that go straight; in this world they slide into the wall.
+/// Unguarded, execution pushes the object into it; guarded, every push stops short.
+#[test]
+fn a_guarded_push_stops_short_of_the_wall_an_unguarded_one_runs_into() {
+    let (object_min, _, guarded) = run_beside_a_wall(0.0);
+    assert_eq!(guarded, 0);
+    assert!(
+        object_min <= 0.0,
+        "unguarded: the object kept {object_min} m"
+    );
+
+    let guard = ExecuteConfig::default().guard_m;
+    let (object_min, robot_min, guarded) = run_beside_a_wall(guard);
+    assert!(guarded > 0, "the guard never stopped a push");
+    // The toy object moves with the robot and stops with it: within one control tick of
+    // the guard (0.5 m/s at most for 0.05 s, less the slip's share).
+    assert!(
+        object_min > 0.0,
+        "guarded: the object touched the wall ({object_min} m)"
+    );
+    assert!(
+        robot_min > 0.0,
+        "guarded: the robot touched the wall ({robot_min} m)"
+    );
+}
