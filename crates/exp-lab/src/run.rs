@@ -64,6 +64,10 @@ pub struct RunOptions {
     /// collisions (37 of them the tray cart's), with (3 cm, 3 deg) 72.5% and 50, with the
     /// monitoring floor 69.6% and 37 (the tray cart's 5). `--variants no-outcome-floor`
     /// measures it off.
+    /// And the robot's footprint kept 2 cm from the furniture along each push
+    /// (`push_robot_clearance_m` = [`ExecuteConfig::guard_m`]): a push the planner accepts
+    /// does not bring the robot within the distance at which execution's guard stops it,
+    /// and the robot's drive-in to a push start beside a table does not clip it.
     pub planner: ExpRrtConfig,
     /// Execution and monitoring.
     pub execute: ExecuteConfig,
@@ -85,6 +89,7 @@ impl Default for RunOptions {
                 sigma: exp_core::SigmaParams { kappa: 6.0 },
                 variance_filter: None,
                 outcome_floor_std: ExecuteConfig::default().floor_std,
+                push_robot_clearance_m: ExecuteConfig::default().guard_m,
                 ..ExpRrtConfig::default()
             },
             execute: ExecuteConfig::default(),

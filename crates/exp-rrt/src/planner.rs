@@ -170,6 +170,12 @@ pub struct ExpRrtConfig {
     /// Largest motion of any footprint point between two checked poses of a swept
     /// trajectory, metres (default 0.05: no obstacle 5 cm thick can be skipped).
     pub collision_step_m: f64,
+    /// Clearance the robot's footprint keeps from the obstacles and bounds along each push,
+    /// metres, its start included (default 0: the paper checks the bare footprint). The
+    /// robot reaches a push start to within a centimetre or so and pushes open loop; a push
+    /// planned to graze a table with the robot's bumper clips it. Transits keep their own
+    /// clearance ([`TransitConfig::obstacle_clearance_m`]).
+    pub push_robot_clearance_m: f64,
     /// Plan the robot's transits between pushes during the search (default). `false`
     /// plans pushes only (the steps' transits are then empty), as the OMPL peers do.
     pub transits: bool,
@@ -217,6 +223,7 @@ impl Default for ExpRrtConfig {
             outcome_floor_std: [0.0; 3],
             check_sigma_points: true,
             collision_step_m: 0.05,
+            push_robot_clearance_m: 0.0,
             transits: true,
             transit: TransitConfig::default(),
             goal_connect: true,
@@ -259,27 +266,12 @@ impl ExpRrtConfig {
         if let Some(d) = self.d_max {
             positive("d_max", d)?;
         }
-        if !(self.transit.contact_tolerance_m.is_finite()
-            && self.transit.contact_tolerance_m >= 0.0)
-        {
-            return Err(Error::InvalidConfig {
-                field: "transit.contact_tolerance_m",
-                reason: format!(
-                    "must be a non-negative finite number, got {}",
-                    self.transit.contact_tolerance_m
-                ),
-            });
-        }
-        if !(self.start_contact_tolerance_m.is_finite() && self.start_contact_tolerance_m >= 0.0) {
-            return Err(Error::InvalidConfig {
-                field: "start_contact_tolerance_m",
-                reason: format!(
-                    "must be a non-negative finite number, got {}",
-                    self.start_contact_tolerance_m
-                ),
-            });
-        }
         for (field, v) in [
+            (
+                "transit.contact_tolerance_m",
+                self.transit.contact_tolerance_m,
+            ),
+            ("start_contact_tolerance_m", self.start_contact_tolerance_m),
             (
                 "transit.object_clearance_m",
                 self.transit.object_clearance_m,
@@ -288,6 +280,7 @@ impl ExpRrtConfig {
                 "transit.obstacle_clearance_m",
                 self.transit.obstacle_clearance_m,
             ),
+            ("push_robot_clearance_m", self.push_robot_clearance_m),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(Error::InvalidConfig {
@@ -487,6 +480,9 @@ pub struct ExpRrtPlanner {
     checker: MapChecker,
     object: PlacedShape,
     robot: PlacedShape,
+    /// The robot's footprint grown by [`ExpRrtConfig::push_robot_clearance_m`], checked
+    /// along pushes.
+    robot_pushing: PlacedShape,
     primitives: Vec<Primitive>,
     filtered_out: Vec<u32>,
     /// The farthest any usable experience moves the object's mean, metres.
@@ -507,6 +503,15 @@ impl ExpRrtPlanner {
         map.validate()?;
         let object = PlacedShape::new(&library.object_footprint);
         let robot = PlacedShape::new(&library.robot_footprint);
+        let robot_pushing = if config.push_robot_clearance_m > 0.0 {
+            PlacedShape::new(
+                &library
+                    .robot_footprint
+                    .inflated(config.push_robot_clearance_m),
+            )
+        } else {
+            robot.clone()
+        };
         let mut primitives = Vec::new();
         let mut filtered_out = Vec::new();
         for e in &library.experiences {
@@ -515,7 +520,7 @@ impl ExpRrtPlanner {
                 filtered_out.push(e.id);
                 continue;
             }
-            primitives.push(Primitive::new(e, outcome, &object, &robot, &config));
+            primitives.push(Primitive::new(e, outcome, &object, &robot_pushing, &config));
         }
         if primitives.is_empty() {
             return Err(Error::NoUsableExperience {
@@ -530,6 +535,7 @@ impl ExpRrtPlanner {
             checker: MapChecker::new(map),
             object,
             robot,
+            robot_pushing,
             reach_m: primitives
                 .iter()
                 .map(|p| p.mean.position().coords.norm())
@@ -1164,7 +1170,7 @@ impl ExpRrtPlanner {
             }
         }
         for (k, local) in prim.robot_sweep.iter().enumerate() {
-            if hits(&self.robot, &(iso * local), None) {
+            if hits(&self.robot_pushing, &(iso * local), None) {
                 return PushVerdict::RobotSweepCollides(k);
             }
         }

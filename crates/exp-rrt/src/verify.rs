@@ -31,6 +31,9 @@ pub struct VerifyConfig {
     /// The clearance transits keep from the map's obstacles, metres (see
     /// [`crate::transit::TransitConfig::obstacle_clearance_m`]).
     pub obstacle_clearance_m: f64,
+    /// The clearance the robot keeps from the obstacles along each push, metres (see
+    /// [`ExpRrtConfig::push_robot_clearance_m`]).
+    pub push_robot_clearance_m: f64,
     /// Goal tolerances: metres and radians.
     pub goal_tolerance: (f64, f64),
 }
@@ -44,6 +47,7 @@ impl From<&ExpRrtConfig> for VerifyConfig {
             outcome_floor_std: c.outcome_floor_std,
             object_clearance_m: c.transit.object_clearance_m,
             obstacle_clearance_m: c.transit.obstacle_clearance_m,
+            push_robot_clearance_m: c.push_robot_clearance_m,
             goal_tolerance: (c.goal_tolerance_m, c.goal_tolerance_rad),
         }
     }
@@ -238,7 +242,16 @@ pub fn check_step(
             sample,
         });
     }
-    if let Some(sample) = first_collision(map, &robot, r_robot, &step.robot_path, config.step_m) {
+    let pushing = library
+        .robot_footprint
+        .inflated(config.push_robot_clearance_m.max(0.0));
+    if let Some(sample) = first_collision(
+        map,
+        &pushing.shape(),
+        pushing.bounding_radius(),
+        &step.robot_path,
+        config.step_m,
+    ) {
         out.push(Violation::Sweep {
             step: k,
             who: "robot",

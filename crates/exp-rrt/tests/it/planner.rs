@@ -966,3 +966,61 @@ size = [0.3, 6.4]
         assert_eq!(tree(&warm, *goal), expected, "{goal:?}");
     }
 }
+
+/// A robot clearance along pushes refuses exactly some pushes the bare footprint accepts,
+/// each of them for the robot's sweep, never one the bare footprint refuses; and plans made
+/// with it re-check clean under the same clearance.
+#[test]
+fn a_push_robot_clearance_refuses_pushes_that_graze_with_the_robot() {
+    let map = small_map();
+    let lib = library();
+    let plain = ExpRrtPlanner::new(&lib, &map, ExpRrtConfig::default()).unwrap();
+    let cfg = ExpRrtConfig {
+        push_robot_clearance_m: 0.05,
+        ..ExpRrtConfig::default()
+    };
+    let kept = ExpRrtPlanner::new(&lib, &map, cfg).unwrap();
+    let mut refused_for_the_robot = 0;
+    // Object poses beside the wall at x = 3.85-4.15, at headings all round.
+    for i in 0..40 {
+        for k in 0..8 {
+            let at: Se2<Global, Object> =
+                pose(2.9 + 0.02 * f64::from(i), 1.2, f64::from(k) * PI / 4.0);
+            for e in &lib.experiences {
+                let (Some(p), Some(c)) = (plain.check_push(e.id, &at), kept.check_push(e.id, &at))
+                else {
+                    continue;
+                };
+                assert!(!c || p, "experience {} at {at:?}: kept but not bare", e.id);
+                if p && !c {
+                    refused_for_the_robot += 1;
+                    assert!(
+                        matches!(
+                            kept.explain_push(e.id, &at),
+                            Some(exp_rrt::PushVerdict::RobotSweepCollides(_))
+                        ),
+                        "experience {} at {at:?}: {:?}",
+                        e.id,
+                        kept.explain_push(e.id, &at)
+                    );
+                }
+            }
+        }
+    }
+    assert!(refused_for_the_robot > 0);
+    let start: Se2<Global, Object> = pose(1.5, 1.5, 0.0);
+    let goal: Se2<Global, Object> = pose(6.5, 1.5, 0.0);
+    let plan = kept.plan(start, None, goal, &mut rng_from_seed(3)).unwrap();
+    let verify = VerifyConfig::from(&cfg);
+    assert_eq!(verify.push_robot_clearance_m, 0.05);
+    let violations = check_plan(&map, &lib, &plan, &start, None, &goal, false, &verify);
+    assert!(violations.is_empty(), "{violations:?}");
+    for bad in [-0.01, f64::NAN] {
+        let cfg = ExpRrtConfig {
+            push_robot_clearance_m: bad,
+            ..ExpRrtConfig::default()
+        };
+        let err = ExpRrtPlanner::new(&lib, &map, cfg).unwrap_err();
+        assert!(err.to_string().contains("push_robot_clearance_m"), "{err}");
+    }
+}
