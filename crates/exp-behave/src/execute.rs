@@ -16,7 +16,8 @@
 //! plan's next pose. If a test fails, or the next transit is blocked, or no push (the
 //! planned one without tracking) is collision-free from where the object really is, re-plan
 //! from the observed pose. A transit that moves the object is stopped at once, and the
-//! object re-planned for where it comes to rest. Stop at success (the paper's criterion: within
+//! object re-planned for where it comes to rest. A push that brings the object or the robot
+//! too close to the furniture is stopped at once too ([`ExecuteConfig::guard_m`]). Stop at success (the paper's criterion: within
 //! 0.2 m and pi/9 rad of the goal), or after a bounded number of re-plans or pushes.
 //! With [`ExecuteConfig::escape`], an object hemmed in where no push passes the planners'
 //! checks (the tree cannot grow from it) is moved out by one push that looser checks pass,
@@ -144,16 +145,25 @@ pub struct ExecuteConfig {
     /// Guarded pushes (with monitoring on): a push stops at once, and execution re-plans
     /// from where the object comes to rest ([`ReplanReason::Guarded`]), when the object's or
     /// the robot's footprint comes closer than this to an obstacle or the map bounds,
-    /// metres, and closer than it was when the push began (less 5 mm, so that a push
-    /// planned to start beside a wall is not stopped for being there). The learned
-    /// outcomes are checked before a push; this watches the push itself, for the rare
-    /// push that runs far outside them into the furniture. Default 0.02; 0 turns it off.
+    /// metres, and more than 5 mm closer than it was when the push began (so that a push
+    /// planned to start beside a wall is not stopped for being there; one that starts
+    /// within 5 mm is stopped at contact). The learned outcomes are checked before a push;
+    /// this watches the push itself, for the push that runs outside them into the
+    /// furniture. Default 0.015; 0 turns it off.
+    ///
+    /// Plan with the robot kept farther than this from the furniture along pushes
+    /// ([`exp_rrt::ExpRrtConfig::push_robot_clearance_m`]; `exp_lab`'s runs use 2 cm), or
+    /// the guard stops every push whose robot is planned to pass closer, however well the
+    /// robot tracks it; [`execute`] logs a warning then. The object's sweep has no such
+    /// margin with the bare-footprint planner, the last fallback: a push planned to pass
+    /// within this of the furniture is stopped. The guard reads single observations: on a
+    /// real robot, set it well above the observation noise.
     #[serde(default = "default_guard")]
     pub guard_m: f64,
 }
 
 fn default_guard() -> f64 {
-    0.02
+    0.015
 }
 
 fn default_alternatives() -> usize {
@@ -401,6 +411,26 @@ pub fn execute<W: World, O: Observer + ?Sized>(
     rng: &mut DetRng,
     observer: &mut O,
 ) -> Result<ExecutionReport> {
+    if !(cfg.guard_m.is_finite() && cfg.guard_m >= 0.0) {
+        return Err(Error::Config {
+            reason: format!(
+                "guard_m must be a finite non-negative number, got {}",
+                cfg.guard_m
+            ),
+        });
+    }
+    if cfg.monitor
+        && cfg.guard_m > 0.0
+        && planners
+            .iter()
+            .any(|p| p.config().push_robot_clearance_m < cfg.guard_m)
+    {
+        tracing::warn!(
+            guard_m = cfg.guard_m,
+            "a planner keeps the robot closer than the guard distance to the furniture along \
+             pushes (ExpRrtConfig::push_robot_clearance_m): the guard will stop those pushes"
+        );
+    }
     let floor = floor_matrix(&cfg.floor_std);
     let mut report = ExecutionReport::empty();
     let at_goal = |p: &Se2<Global, Object>| {
@@ -812,13 +842,14 @@ struct PushGuard<'p> {
     planner: &'p ExpRrtPlanner,
     guard_m: f64,
     /// The object's and the robot's clearance bounds: the guard, or less where the push
-    /// began closer than that.
-    object_floor: f64,
-    robot_floor: f64,
+    /// began closer than that (0: stop at contact); `None` for a body that began in
+    /// contact, which is not watched.
+    object_floor: Option<f64>,
+    robot_floor: Option<f64>,
 }
 
 impl<'p> PushGuard<'p> {
-    /// Slack below the starting clearance before the guard trips, metres.
+    /// How much closer than at the start a body may come before the guard trips, metres.
     const SLACK_M: f64 = 0.005;
 
     /// `None` when guarding is off (no monitoring, or `guard_m` 0).
@@ -831,19 +862,29 @@ impl<'p> PushGuard<'p> {
             return None;
         }
         let g = cfg.guard_m;
+        let look = g + Self::SLACK_M;
         Some(Self {
             planner,
             guard_m: g,
-            object_floor: g.min(planner.object_clearance(&at.object, g) - Self::SLACK_M),
-            robot_floor: g.min(planner.robot_clearance(&at.robot, g) - Self::SLACK_M),
+            object_floor: Self::floor(g, planner.object_clearance(&at.object, look)),
+            robot_floor: Self::floor(g, planner.robot_clearance(&at.robot, look)),
         })
+    }
+
+    fn floor(guard_m: f64, start_clearance: f64) -> Option<f64> {
+        (start_clearance > 0.0).then(|| guard_m.min(start_clearance - Self::SLACK_M).max(0.0))
+    }
+
+    /// Whether a body at `clearance` is past its `floor`: under it, or in contact.
+    fn past(clearance: f64, floor: Option<f64>) -> bool {
+        floor.is_some_and(|f| clearance < f || clearance <= 0.0)
     }
 
     /// Whether the push must stop now.
     fn tripped(&self, obs: &exp_core::Observation) -> bool {
         let object = self.planner.object_clearance(&obs.object, self.guard_m);
         let robot = self.planner.robot_clearance(&obs.robot, self.guard_m);
-        let tripped = object < self.object_floor || robot < self.robot_floor;
+        let tripped = Self::past(object, self.object_floor) || Self::past(robot, self.robot_floor);
         if tripped {
             tracing::info!(
                 time_secs = obs.time_secs,

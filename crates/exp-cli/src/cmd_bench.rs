@@ -115,7 +115,7 @@ fn load_maps(dir: &Path) -> anyhow::Result<Vec<Map>> {
     anyhow::ensure!(!paths.is_empty(), "no *.toml maps in {}", dir.display());
     paths
         .iter()
-        .map(|p| Map::load(p).context("invalid map"))
+        .map(|p| Map::load(p).context("cannot load the map"))
         .collect()
 }
 

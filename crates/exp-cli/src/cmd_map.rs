@@ -30,7 +30,7 @@ enum MapCommand {
 pub fn run(args: MapArgs) -> anyhow::Result<()> {
     match args.command {
         MapCommand::Check { map, json } => {
-            let m = Map::load(&map).context("invalid map")?;
+            let m = Map::load(&map).context("cannot load the map")?;
             let count = |f: fn(&Obstacle) -> bool| m.obstacles.iter().filter(|o| f(o)).count();
             let boxes = count(|o| matches!(o, Obstacle::Box { .. }));
             let circles = count(|o| matches!(o, Obstacle::Circle { .. }));

@@ -67,7 +67,7 @@ fn ms(d: std::time::Duration) -> f64 {
 }
 
 pub fn run(args: &PlanArgs) -> anyhow::Result<()> {
-    let map = Map::load(&args.map).context("invalid map")?;
+    let map = Map::load(&args.map).context("cannot load the map")?;
     let library = exp_store::load_library(&args.library).context("cannot read library")?;
     let mut config = ExpRrtConfig {
         transits: !args.no_transits,

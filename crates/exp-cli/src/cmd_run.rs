@@ -53,7 +53,7 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
     let spec =
         ObjectSpec::resolve(&a.object).with_context(|| format!("unknown object `{}`", a.object))?;
     let mut library = exp_store::load_library(&a.library).context("cannot read library")?;
-    let map = Map::load(&a.map).context("invalid map")?;
+    let map = Map::load(&a.map).context("cannot load the map")?;
     let mut opts = RunOptions {
         seed: a.seed,
         ..RunOptions::default()

@@ -108,7 +108,7 @@ fn push(a: &PushArgs) -> anyhow::Result<()> {
     let map = a
         .map
         .as_ref()
-        .map(|p| Map::load(p).context("invalid map"))
+        .map(|p| Map::load(p).context("cannot load the map"))
         .transpose()?;
     let mut cfg = SimConfig::default();
     cfg.observation_noise.position_std_m = a.noise_m;

@@ -165,8 +165,8 @@ pub fn run_import(a: ImportArgs) -> anyhow::Result<()> {
         None
     };
     let extended = base.is_some();
-    let imported =
-        exp_store::import_log_into(&a.log, &opts, base).context("cannot import the log")?;
+    let imported = exp_store::import_log_into(&a.log, &opts, base)
+        .with_context(|| format!("cannot import {}", a.log.display()))?;
     exp_store::save_library(&a.out, &imported.library)
         .with_context(|| format!("cannot save {}", a.out.display()))?;
     let r = &imported.report;

@@ -227,10 +227,6 @@ impl Map {
                 what: format!("{}: {what}", path.display()),
                 reason,
             },
-            Error::NonFinite { what, value } => Error::Invalid {
-                what: format!("{}: {what}", path.display()),
-                reason: format!("not a finite number ({value})"),
-            },
             other => other,
         })
     }

@@ -55,7 +55,10 @@ pub enum Variant {
     /// and [`exp_rrt::TransitConfig::guide`]).
     NoGuide,
     /// Pushes not guarded: a push runs to its end even when the object or the robot comes
-    /// within [`exp_behave::execute::ExecuteConfig::guard_m`] of an obstacle.
+    /// within [`exp_behave::execute::ExecuteConfig::guard_m`] of an obstacle, and the
+    /// planner checks the robot's sweep with its bare footprint
+    /// ([`exp_rrt::ExpRrtConfig::push_robot_clearance_m`] 0, the margin that goes with the
+    /// guard).
     NoGuard,
 }
 
@@ -107,7 +110,10 @@ impl Variant {
                 opts.planner.guide = None;
                 opts.planner.transit.guide = None;
             }
-            Variant::NoGuard => opts.execute.guard_m = 0.0,
+            Variant::NoGuard => {
+                opts.execute.guard_m = 0.0;
+                opts.planner.push_robot_clearance_m = 0.0;
+            }
         }
     }
 }

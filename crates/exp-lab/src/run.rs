@@ -64,10 +64,14 @@ pub struct RunOptions {
     /// collisions (37 of them the tray cart's), with (3 cm, 3 deg) 72.5% and 50, with the
     /// monitoring floor 69.6% and 37 (the tray cart's 5). `--variants no-outcome-floor`
     /// measures it off.
-    /// And the robot's footprint kept 2 cm from the furniture along each push
-    /// (`push_robot_clearance_m` = [`ExecuteConfig::guard_m`]): a push the planner accepts
-    /// does not bring the robot within the distance at which execution's guard stops it,
-    /// and the robot's drive-in to a push start beside a table does not clip it.
+    /// And the robot's footprint kept 2 cm from the furniture along each push, its start
+    /// included (`push_robot_clearance_m`): 5 mm more than the distance at which
+    /// execution's guard stops a push ([`ExecuteConfig::guard_m`]), so that a push the
+    /// planner accepts is not stopped for the robot's tracking error, and the robot
+    /// arrives at no push start within a centimetre of a table. (The escape planner keeps
+    /// it too; the guard watches escape pushes as well.) Measured on the 240 pairs with the
+    /// guard: 77.9% success and 15 collisions (the robot's 1) against 77.1% and 19 (3);
+    /// `--variants no-guard` turns off both.
     pub planner: ExpRrtConfig,
     /// Execution and monitoring.
     pub execute: ExecuteConfig,
@@ -89,7 +93,7 @@ impl Default for RunOptions {
                 sigma: exp_core::SigmaParams { kappa: 6.0 },
                 variance_filter: None,
                 outcome_floor_std: ExecuteConfig::default().floor_std,
-                push_robot_clearance_m: ExecuteConfig::default().guard_m,
+                push_robot_clearance_m: 0.02,
                 ..ExpRrtConfig::default()
             },
             execute: ExecuteConfig::default(),

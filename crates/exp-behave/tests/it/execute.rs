@@ -30,7 +30,7 @@ fn straight_library() -> Library {
 /// The lowest clearance of the object and of the robot from the wall over a run in a toy
 /// world whose object slips sideways toward the wall (which the toy object passes through,
 /// so contact shows as zero clearance), and the re-plans the guard made.
-fn run_beside_a_wall(guard_m: f64) -> (f64, f64, usize) {
+fn run_beside_a_wall(guard_m: f64) -> (f64, f64, usize, f64) {
     let library = straight_library();
     // A wall 0.15 m beside the object (its centre line 0.45 m from the wall's face).
     let map = Map::from_toml_str(
@@ -38,8 +38,11 @@ fn run_beside_a_wall(guard_m: f64) -> (f64, f64, usize) {
          [[obstacles]]\nkind = \"polygon\"\npoints = [[0.5, 1.65], [9.5, 1.65], [9.5, 1.85], [0.5, 1.85]]\n",
     )
     .unwrap();
+    // The robot kept farther from the wall along pushes than the guard distance, as the
+    // guard's documentation asks.
     let planner_cfg = ExpRrtConfig {
         max_nodes: 3000,
+        push_robot_clearance_m: 0.02,
         ..ExpRrtConfig::default()
     };
     let planner = ExpRrtPlanner::new(&library, &map, planner_cfg).unwrap();
@@ -83,20 +86,33 @@ fn run_beside_a_wall(guard_m: f64) -> (f64, f64, usize) {
             )
         })
         .count();
-    let stopped = report
+    // Each stopped push is followed by a re-plan, but for one that ends the run.
+    let stopped: Vec<f64> = report
         .events
         .iter()
-        .filter(|e| matches!(e, Event::Pushed { guarded: true, .. }))
-        .count();
-    assert_eq!(guarded, stopped, "{report:?}");
-    (object_min, robot_min, guarded)
+        .filter_map(|e| match e {
+            Event::Pushed {
+                guarded: true,
+                object_start,
+                observed,
+                ..
+            } => Some((observed[0] - object_start[0]).hypot(observed[1] - object_start[1])),
+            _ => None,
+        })
+        .collect();
+    assert!(
+        stopped.len() >= guarded && stopped.len() <= guarded + 1,
+        "{report:?}"
+    );
+    let farthest = stopped.iter().copied().fold(0.0, f64::max);
+    (object_min, robot_min, guarded, farthest)
 }
 
 /// The planner trusts pushes that go straight; in this world they slide into the wall.
 /// Unguarded, execution pushes the object into it; guarded, every push stops short.
 #[test]
 fn a_guarded_push_stops_short_of_the_wall_an_unguarded_one_runs_into() {
-    let (object_min, _, guarded) = run_beside_a_wall(0.0);
+    let (object_min, _, guarded, _) = run_beside_a_wall(0.0);
     assert_eq!(guarded, 0);
     assert!(
         object_min <= 0.0,
@@ -104,13 +120,20 @@ fn a_guarded_push_stops_short_of_the_wall_an_unguarded_one_runs_into() {
     );
 
     let guard = ExecuteConfig::default().guard_m;
-    let (object_min, robot_min, guarded) = run_beside_a_wall(guard);
+    let (object_min, robot_min, guarded, farthest) = run_beside_a_wall(guard);
     assert!(guarded > 0, "the guard never stopped a push");
-    // The toy object moves with the robot and stops with it: within one control tick of
-    // the guard (0.5 m/s at most for 0.05 s, less the slip's share).
+    // A guard that stopped every push at once would pass the rest: some push went on
+    // until the object neared the wall.
     assert!(
-        object_min > 0.0,
-        "guarded: the object touched the wall ({object_min} m)"
+        farthest > 0.05,
+        "no stopped push moved the object ({farthest} m)"
+    );
+    // The toy object moves with the robot and stops with it: it ends at most one control
+    // tick past the guard (the push speed, 0.15 m/s, for 0.05 s, and the slip's 1.2 times
+    // that sideways: under 1 cm).
+    assert!(
+        object_min > guard - 0.01,
+        "guarded: the object came to {object_min} m of the wall, the guard is {guard} m"
     );
     assert!(
         robot_min > 0.0,

@@ -1008,6 +1008,42 @@ fn a_push_robot_clearance_refuses_pushes_that_graze_with_the_robot() {
         }
     }
     assert!(refused_for_the_robot > 0);
+    // verify agrees, step by step, on bare plans from beside the wall: it flags some of
+    // their steps for the robot's sweep under the clearance, and only steps the planner
+    // with the clearance refuses.
+    let bare_verify = VerifyConfig::from(&ExpRrtConfig::default());
+    let kept_verify = VerifyConfig::from(&cfg);
+    let (mut refused_steps, mut flagged_steps, mut steps) = (0, 0, 0);
+    for seed in 0..6 {
+        let start: Se2<Global, Object> = pose(3.3, 1.2, PI / 2.0);
+        let goal: Se2<Global, Object> = pose(1.0, 4.5, 0.0);
+        let Ok(plan) = plain.plan(start, None, goal, &mut rng_from_seed(seed)) else {
+            continue;
+        };
+        for (k, step) in plan.steps.iter().enumerate() {
+            steps += 1;
+            assert!(
+                exp_rrt::verify::check_step(&map, &lib, k, step, None, &bare_verify).is_empty()
+            );
+            let robot_sweep = |v: &Violation| matches!(v, Violation::Sweep { who: "robot", .. });
+            let flagged = exp_rrt::verify::check_step(&map, &lib, k, step, None, &kept_verify)
+                .iter()
+                .any(robot_sweep);
+            let refused = kept.check_push(step.experience, &step.object_start) == Some(false);
+            refused_steps += usize::from(refused);
+            // The planner's sweep samples and verify's are spaced differently: a push the
+            // planner refuses by a hair verify may pass, never the other way round.
+            assert!(
+                !flagged || refused,
+                "step {k} of seed {seed}: flagged, not refused"
+            );
+            flagged_steps += usize::from(flagged);
+        }
+    }
+    assert!(
+        flagged_steps > 0,
+        "{steps} steps, {refused_steps} refused, {flagged_steps} flagged by verify"
+    );
     let start: Se2<Global, Object> = pose(1.5, 1.5, 0.0);
     let goal: Se2<Global, Object> = pose(6.5, 1.5, 0.0);
     let plan = kept.plan(start, None, goal, &mut rng_from_seed(3)).unwrap();
