@@ -34,7 +34,7 @@ use exp_core::rng::DetRng;
 use exp_core::{
     Action, Global, Library, Object, PoseGaussian, Robot, Se2, Stationary, World, wrap_angle,
 };
-use exp_rrt::{ExpRrtPlanner, Plan, PlanError};
+use exp_rrt::{ExpRrtPlanner, Plan};
 use serde::{Deserialize, Serialize};
 
 use crate::control::{
@@ -487,10 +487,12 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                 None => break,
                 Some((
                     chosen,
-                    outcome @ (PushOutcome::Pushed { start, after }
-                    | PushOutcome::Guarded { start, after }),
+                    PushOutcome::Pushed {
+                        start,
+                        after,
+                        guarded,
+                    },
                 )) => {
-                    let guarded = matches!(outcome, PushOutcome::Guarded { .. });
                     report.pushes += 1;
                     transit_required = false;
                     record_push(
@@ -608,8 +610,11 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                 }
             }
             let (start, after, guarded) = match outcome {
-                PushOutcome::Pushed { start, after } => (start, after, false),
-                PushOutcome::Guarded { start, after } => (start, after, true),
+                PushOutcome::Pushed {
+                    start,
+                    after,
+                    guarded,
+                } => (start, after, guarded),
                 other => {
                     let reason = if matches!(other, PushOutcome::Disturbed) {
                         ReplanReason::Disturbed
@@ -798,10 +803,11 @@ fn push_once<W: World, O: Observer + ?Sized>(
         return Ok(PushOutcome::Unsafe);
     }
     let (after, guarded) = replay_push(world, bare, sequence, cfg, observer)?;
-    if guarded {
-        return Ok(PushOutcome::Guarded { start, after });
-    }
-    Ok(PushOutcome::Pushed { start, after })
+    Ok(PushOutcome::Pushed {
+        start,
+        after,
+        guarded,
+    })
 }
 
 /// Replays the push's commands open loop (stopping early if the guard trips, see
@@ -996,12 +1002,14 @@ const BACKOFF_MARGIN_M: f64 = 0.03;
 
 /// What [`push_once`] did.
 enum PushOutcome {
-    /// The push was carried out.
+    /// The push was carried out, or stopped short by the guard.
     Pushed {
         /// The object's pose when the commands started.
         start: Se2<Global, Object>,
         /// The observation once the object came to rest.
         after: exp_core::Observation,
+        /// Stopped short (see [`ExecuteConfig::guard_m`]).
+        guarded: bool,
     },
     /// No transit to the push start was found; nothing moved.
     NoTransit,
@@ -1011,14 +1019,6 @@ enum PushOutcome {
     Unsafe,
     /// The object moved during the transit.
     Disturbed,
-    /// The push was stopped short (see [`ExecuteConfig::guard_m`]); the object has come to
-    /// rest since.
-    Guarded {
-        /// The object's pose when the commands started.
-        start: Se2<Global, Object>,
-        /// The observation once the object came to rest.
-        after: exp_core::Observation,
-    },
 }
 
 /// The nearest pose, 5-30 cm away in one of 16 directions and at the same heading, where
@@ -1387,7 +1387,7 @@ fn timed_plan<'p>(
                         e.search_failure(),
                         Some(exp_rrt::SearchFailure::Exhausted { nodes }) if nodes <= HEMMED_IN_NODES
                     );
-                last_error = Some(plan_error_text(&e));
+                last_error = Some(exp_core::ErrorChain(&e).to_string());
             }
         }
     }
@@ -1420,11 +1420,6 @@ fn note_replan(
     true
 }
 
-/// The error and its sources, `: `-separated.
-fn plan_error_text(e: &PlanError) -> String {
-    exp_core::ErrorChain(e).to_string()
-}
-
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {
@@ -1432,12 +1427,12 @@ mod tests {
 
     #[test]
     fn a_failure_reason_names_its_cause_once() {
-        let e = PlanError::NotFound {
+        let e = exp_rrt::PlanError::NotFound {
             failure: exp_rrt::SearchFailure::Exhausted { nodes: 1 },
             nodes: 1,
             best: None,
         };
-        let text = plan_error_text(&e);
+        let text = exp_core::ErrorChain(&e).to_string();
         assert!(text.starts_with("no plan found: "), "{text}");
         assert_eq!(text.matches("cannot grow").count(), 1, "{text}");
     }
