@@ -149,7 +149,7 @@ fn eval(a: &EvalArgs) -> anyhow::Result<()> {
     };
 
     let mut subjects = Vec::new();
-    for (i, name) in a.objects.iter().enumerate() {
+    for name in &a.objects {
         let spec = ObjectSpec::resolve(name).with_context(|| format!("unknown object `{name}`"))?;
         let cached = a
             .libraries
@@ -163,7 +163,10 @@ fn eval(a: &EvalArgs) -> anyhow::Result<()> {
                     &format!("learn {}", spec.name),
                     a.json,
                 );
-                let seed = exp_core::rng::substream_seed(a.seed, 10_000 + i as u64);
+                let seed = exp_core::rng::substream_seed(
+                    a.seed,
+                    exp_core::rng::name_index(&format!("learn {}", spec.name)),
+                );
                 let (lib, _) = pool.install(|| {
                     exp_lab::learn::learn(&spec, &sim, &explore, seed, &|n| pb.inc(n as u64))
                 })?;

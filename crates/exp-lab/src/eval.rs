@@ -6,14 +6,16 @@
 //! Problems are drawn by [`exp_rrt::problems::draw_problems`]: start and goal poses where the object's
 //! bounding disc plus a margin is clear of obstacles, at least 8 m apart, in the same
 //! connected free region (so the goal is reachable in principle), deterministic in the
-//! seed. Every trial's world and planner seeds derive from `(seed, object, map, trial)` and
-//! not from the order or thread it runs in, so results do not depend on `--jobs`.
+//! seed and the map's name. Every trial's world and planner seeds derive from `(seed,
+//! object name, map name, trial)` ([`world_seed`]) and not from the order or thread it runs
+//! in, so results do not depend on `--jobs`, and a run over fewer objects or maps
+//! reproduces those trials of the full run.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 use exp_behave::execute::Event;
-use exp_core::rng::substream_seed;
+use exp_core::rng::{name_index, substream_seed};
 use exp_core::{Library, Map};
 use exp_rrt::problems::{Problem, ProblemSpec, draw_problems};
 use exp_sim::ObjectSpec;
@@ -241,16 +243,26 @@ impl TrialResult {
     }
 }
 
-/// Draws the problems of one map for one object.
+/// Draws the problems of one map for one object, from the seed and the map's name (not its
+/// place in the list: `--maps` with fewer maps draws the same problems for each).
 #[must_use]
-pub fn problems(map: &Map, subject: &Subject, cfg: &EvalConfig, map_index: usize) -> Vec<Problem> {
+pub fn problems(map: &Map, subject: &Subject, cfg: &EvalConfig) -> Vec<Problem> {
     let spec = ProblemSpec {
         count: cfg.trials,
         min_separation_m: cfg.min_distance_m,
-        seed: substream_seed(cfg.seed, map_index as u64),
+        seed: substream_seed(cfg.seed, name_index(&map.name)),
         ..ProblemSpec::default()
     };
     draw_problems(map, &subject.library.object_footprint, &spec)
+}
+
+/// The seed of the world and planner of trial `trial` of `object` on `map`: from the names,
+/// so that a run over fewer objects or maps gives each trial the world it has in the full
+/// run.
+#[must_use]
+pub fn world_seed(seed: u64, object: &str, map: &str, trial: usize) -> u64 {
+    let object = substream_seed(seed, name_index(object));
+    substream_seed(substream_seed(object, name_index(map)), trial as u64)
 }
 
 /// Runs every (object, map, trial, variant) combination in parallel on the current rayon
@@ -264,7 +276,7 @@ pub fn evaluate(
     let mut jobs = Vec::new();
     for (si, subject) in subjects.iter().enumerate() {
         for (mi, map) in maps.iter().enumerate() {
-            for (ti, p) in problems(map, subject, cfg, mi).into_iter().enumerate() {
+            for (ti, p) in problems(map, subject, cfg).into_iter().enumerate() {
                 for &variant in &cfg.variants {
                     jobs.push((si, mi, ti, p, variant));
                 }
@@ -277,10 +289,7 @@ pub fn evaluate(
             let map = &maps[mi];
             let mut opts = cfg.base.clone();
             // Same world for every variant of a trial: the ablations face the same casters.
-            opts.seed = substream_seed(
-                substream_seed(substream_seed(cfg.seed, si as u64), mi as u64 + 1000),
-                ti as u64,
-            );
+            opts.seed = world_seed(cfg.seed, &subject.spec.name, &map.name, ti);
             variant.apply(&mut opts);
             let mut library = subject.library.clone();
             let out = match run(&subject.spec, &mut library, map, p.start, p.goal, &opts) {
@@ -358,6 +367,7 @@ pub struct Summary {
     pub mean_pushes: f64,
     /// Total collisions.
     pub collisions: usize,
+
     /// Median planning time over every plan made, milliseconds.
     pub plan_time_ms_p50: f64,
     /// 95th percentile of planning time, milliseconds.

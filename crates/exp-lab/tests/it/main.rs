@@ -294,3 +294,64 @@ fn the_robot_drives_transit_segments_straight_when_it_turns_first() {
         "turning while driving: {swinging} m off the segment"
     );
 }
+
+/// The benchmark's problems and worlds are keyed by the object's and the map's names: a run
+/// over fewer objects and maps gives each of its trials the problem, world and result it
+/// has in the full run.
+#[test]
+fn a_run_over_fewer_objects_and_maps_reproduces_those_trials_of_the_full_run() {
+    use exp_lab::eval::{EvalConfig, Subject, TrialResult, Variant, evaluate};
+    let (spec, library) = small_chair_library();
+    let mut second = spec.clone();
+    second.name = "chair-b".to_owned();
+    let mut second_library = library.clone();
+    second_library.object.clone_from(&second.name);
+    let subjects = [
+        Subject { spec, library },
+        Subject {
+            spec: second,
+            library: second_library,
+        },
+    ];
+    let mut open = map("");
+    open.name = "open".to_owned();
+    let mut posts = map(
+        "[[obstacles]]\nkind = \"circle\"\ncenter = [5.0, 3.0]\nradius = 0.5\n\
+         [[obstacles]]\nkind = \"box\"\ncenter = [2.5, 1.5]\nsize = [0.6, 0.6]\n",
+    );
+    posts.name = "posts".to_owned();
+    let cfg = EvalConfig {
+        trials: 2,
+        min_distance_m: 3.0,
+        variants: vec![Variant::Full],
+        ..EvalConfig::default()
+    };
+    // What a trial is and how it went; not its planning times.
+    let key = |r: &TrialResult| {
+        (
+            r.object.clone(),
+            r.map.clone(),
+            r.trial,
+            r.world_seed,
+            r.start,
+            r.goal,
+            r.success,
+            r.pushes,
+            r.replans,
+            r.final_object,
+        )
+    };
+    let full = evaluate(&subjects, &[open, posts.clone()], &cfg, &|| {}).unwrap();
+    assert_eq!(full.len(), 8);
+    let expected: Vec<_> = full
+        .iter()
+        .filter(|r| r.object == "chair-b" && r.map == "posts")
+        .map(key)
+        .collect();
+    assert_eq!(expected.len(), 2);
+    assert!(full.iter().all(|r| r.pushes > 0), "{full:?}");
+    let part = evaluate(&subjects[1..], &[posts], &cfg, &|| {}).unwrap();
+    assert_eq!(part.iter().map(key).collect::<Vec<_>>(), expected);
+    // Different objects on one map face different worlds.
+    assert_ne!(full[4].world_seed, full[0].world_seed);
+}
