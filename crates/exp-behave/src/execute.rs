@@ -311,6 +311,12 @@ pub enum Event {
         /// the object came to rest after the stop.
         #[serde(default)]
         guarded: bool,
+        /// Where the robot started the push, in the frame of the experience's start pose
+        /// placed on the object where it was: `[forward, left, turned]` (metres, radians).
+        /// Learning starts each push exactly at that pose; execution within the drive's
+        /// tolerances ([`DriveConfig::pos_tol_m`], [`DriveConfig::yaw_tol_rad`]).
+        #[serde(default)]
+        robot_start_error: [f64; 3],
     },
     /// A re-plan was triggered at `object`.
     Replan {
@@ -336,6 +342,11 @@ pub struct ExecutionReport {
     /// ([`ExecuteConfig::track`]).
     #[serde(default)]
     pub tracking_pushes: usize,
+    /// Of those, pushes the guard stopped short ([`ExecuteConfig::guard_m`]), escape pushes
+    /// included. Each is followed by a re-plan ([`ReplanReason::Guarded`]) unless the run
+    /// ends there.
+    #[serde(default)]
+    pub guarded_pushes: usize,
     /// The object's final observed pose.
     pub final_object: [f64; 3],
     /// Distance of the final pose to the goal, metres.
@@ -360,6 +371,7 @@ impl ExecutionReport {
             replans: 0,
             pushes: 0,
             tracking_pushes: 0,
+            guarded_pushes: 0,
             final_object: [0.0; 3],
             final_dist_m: f64::INFINITY,
             final_yaw_rad: f64::INFINITY,
@@ -485,33 +497,16 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             )?;
             let reason = match found {
                 None => break,
-                Some((
-                    chosen,
-                    PushOutcome::Pushed {
-                        start,
-                        after,
-                        guarded,
-                    },
-                )) => {
+                Some((chosen, PushOutcome::Pushed(pushed))) => {
                     report.pushes += 1;
                     transit_required = false;
-                    record_push(
-                        &mut report,
-                        library,
-                        chosen,
-                        &start,
-                        &after,
-                        None,
-                        &floor,
-                        cfg,
-                        guarded,
-                    )?;
-                    if at_goal(&after.object) {
+                    record_push(&mut report, library, chosen, &pushed, None, &floor, cfg)?;
+                    if at_goal(&pushed.after.object) {
                         report.failure = None;
                         report.success = true;
                         break;
                     }
-                    if guarded {
+                    if pushed.guarded {
                         ReplanReason::Guarded
                     } else {
                         ReplanReason::Escaped
@@ -609,12 +604,8 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                     break;
                 }
             }
-            let (start, after, guarded) = match outcome {
-                PushOutcome::Pushed {
-                    start,
-                    after,
-                    guarded,
-                } => (start, after, guarded),
+            let pushed = match outcome {
+                PushOutcome::Pushed(pushed) => pushed,
                 other => {
                     let reason = if matches!(other, PushOutcome::Disturbed) {
                         ReplanReason::Disturbed
@@ -641,18 +632,17 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                 &mut report,
                 library,
                 chosen,
-                &start,
-                &after,
+                &pushed,
                 Some(&target),
                 &floor,
                 cfg,
-                guarded,
             )?;
+            let after = pushed.after;
             if at_goal(&after.object) {
                 report.success = true;
                 break 'replan;
             }
-            if guarded {
+            if pushed.guarded {
                 if !note_replan(&mut report, ReplanReason::Guarded, &after, cfg) {
                     break 'replan;
                 }
@@ -708,12 +698,12 @@ fn push_once<W: World, O: Observer + ?Sized>(
     let now = world.observe();
     let push_start: Se2<Global, Robot> = now.object * sequence.start_robot_in_object();
     // Travel to a staging pose behind the push start, clear of the object, then drive
-    // straight in along the push's own line: a transit that ends in contact range would
-    // otherwise be allowed to graze the object all the way.
+    // straight in along the push's own line where that line is clear: a transit that ends
+    // in contact range would otherwise be allowed to graze the object all the way.
     let staging: Se2<Global, Robot> =
         push_start * Se2::<Robot, Robot>::new_unchecked(-cfg.approach_m, 0.0, 0.0);
     let via_staging =
-        cfg.approach_m > 0.0 && planner.check_robot_pose(&staging, &now.object).is_ok();
+        cfg.approach_m > 0.0 && drive_in_clear(planner, &staging, &push_start, &now.object);
     // The transit ends at the staging pose, stopped and aligned; then a straight drive in.
     let mut legs: Vec<Vec<Se2<Global, Robot>>> = Vec::with_capacity(2);
     if let Some(p) = via_staging
@@ -783,7 +773,13 @@ fn push_once<W: World, O: Observer + ?Sized>(
             return Ok(PushOutcome::TransitFailed);
         }
     }
-    let start = world.observe().object;
+    let arrived = world.observe();
+    let start = arrived.object;
+    // Where the robot stands against where the push starts, placed on the object where it
+    // is now: forward, left, turned.
+    let robot_start_error =
+        ((start * sequence.start_robot_in_object()).inverse() * arrived.robot).to_array();
+    tracing::debug!(?robot_start_error, "arrived at the push start");
     if cfg.monitor
         && (start.distance(&now.object) > cfg.disturbance_m
             || start.angle_to(&now.object) > cfg.disturbance_rad)
@@ -803,10 +799,34 @@ fn push_once<W: World, O: Observer + ?Sized>(
         return Ok(PushOutcome::Unsafe);
     }
     let (after, guarded) = replay_push(world, bare, sequence, cfg, observer)?;
-    Ok(PushOutcome::Pushed {
+    Ok(PushOutcome::Pushed(Pushed {
         start,
         after,
         guarded,
+        robot_start_error,
+    }))
+}
+
+/// How far apart the drive-in's poses are checked, metres (see [`drive_in_clear`]).
+const DRIVE_IN_STEP_M: f64 = 0.01;
+
+/// Whether the robot may drive straight from `staging` in to `push_start` with the object
+/// at `object`: every pose along the line, [`DRIVE_IN_STEP_M`] apart, passes `planner`'s
+/// robot checks (bounds, obstacles, the object no more than in contact). The push start
+/// itself is left to the planner's push check, which allows the contact a push starts
+/// from; a post or a table corner beside the line, which neither end touches, is found.
+fn drive_in_clear(
+    planner: &ExpRrtPlanner,
+    staging: &Se2<Global, Robot>,
+    push_start: &Se2<Global, Robot>,
+    object: &Se2<Global, Object>,
+) -> bool {
+    let n = (staging.distance(push_start) / DRIVE_IN_STEP_M)
+        .ceil()
+        .max(1.0) as usize;
+    (0..n).all(|j| {
+        let at = staging.interpolate(push_start, j as f64 / n as f64);
+        planner.check_robot_pose(&at, object).is_ok()
     })
 }
 
@@ -1000,17 +1020,22 @@ fn backoff_distance(
 /// or two past its last command.
 const BACKOFF_MARGIN_M: f64 = 0.03;
 
+/// A push carried out, or stopped short by the guard.
+struct Pushed {
+    /// The object's pose when the commands started.
+    start: Se2<Global, Object>,
+    /// The observation once the object came to rest.
+    after: exp_core::Observation,
+    /// Stopped short (see [`ExecuteConfig::guard_m`]).
+    guarded: bool,
+    /// See [`Event::Pushed::robot_start_error`].
+    robot_start_error: [f64; 3],
+}
+
 /// What [`push_once`] did.
 enum PushOutcome {
     /// The push was carried out, or stopped short by the guard.
-    Pushed {
-        /// The object's pose when the commands started.
-        start: Se2<Global, Object>,
-        /// The observation once the object came to rest.
-        after: exp_core::Observation,
-        /// Stopped short (see [`ExecuteConfig::guard_m`]).
-        guarded: bool,
-    },
+    Pushed(Pushed),
     /// No transit to the push start was found; nothing moved.
     NoTransit,
     /// The robot could not follow its transit.
@@ -1192,24 +1217,29 @@ fn escape_push<W: World, O: Observer + ?Sized>(
 /// the library with learning while working, and records the event; returns the squared
 /// Mahalanobis distance. `target` is the pose the push aimed for; `None` for an escape push
 /// (it aims for its own expected mean).
-#[allow(clippy::too_many_arguments)]
 fn record_push(
     report: &mut ExecutionReport,
     library: &mut Library,
     chosen: u32,
-    start: &Se2<Global, Object>,
-    after: &exp_core::Observation,
+    pushed: &Pushed,
     target: Option<&Se2<Global, Object>>,
     floor: &Matrix3<f64>,
     cfg: &ExecuteConfig,
-    guarded: bool,
 ) -> Result<f64> {
+    let Pushed {
+        start,
+        after,
+        guarded,
+        robot_start_error,
+    } = pushed;
+    let guarded = *guarded;
     let (own, d2) = push_test(library, chosen, start, after, floor)?;
     // Learning while working, after the test (which must not see this outcome). A push
     // stopped short is not the experience's outcome.
     if cfg.learn && !guarded {
         learn_outcome(library, chosen, start, &after.object);
     }
+    report.guarded_pushes += usize::from(guarded);
     report.events.push(Event::Pushed {
         time_secs: after.time_secs,
         experience: chosen,
@@ -1220,6 +1250,7 @@ fn record_push(
         mahalanobis_sq: d2,
         escape: target.is_none(),
         guarded,
+        robot_start_error: *robot_start_error,
     });
     Ok(d2)
 }
@@ -1662,6 +1693,36 @@ mod tests {
         assert_eq!(along_plan(&nodes, 4, &pose(0.0, 0.0, 0.0), &cfg), 4);
         // Past the last step: the end.
         assert_eq!(along_plan(&nodes, 7, &pose(1.4, 0.0, 0.0), &cfg), 7);
+    }
+
+    /// The straight drive-in from the staging pose to a push start is checked along its
+    /// length: a post beside the line that neither end touches blocks it.
+    #[test]
+    fn the_drive_in_is_checked_between_its_ends() {
+        use exp_rrt::synthetic::{KinematicSpec, kinematic_library};
+        let lib = kinematic_library(&KinematicSpec::default());
+        // The robot (a 0.25 m disc) just behind the object (a 0.66 m square), facing it.
+        let object = pose(3.0, 3.0, 0.0);
+        let push_start = Se2::<Global, Robot>::new_unchecked(3.0 - 0.33 - 0.25 - 0.005, 3.0, 0.0);
+        let staging = push_start * Se2::<Robot, Robot>::new_unchecked(-0.25, 0.0, 0.0);
+        let planner = |post: &str| {
+            let map = exp_core::Map::from_toml_str(&format!(
+                "name = \"t\"\n[bounds]\nmin = [0.0, 0.0]\nmax = [8.0, 6.0]\n{post}"
+            ))
+            .unwrap();
+            ExpRrtPlanner::new(&lib, &map, exp_rrt::ExpRrtConfig::default()).unwrap()
+        };
+        let open = planner("");
+        assert!(drive_in_clear(&open, &staging, &push_start, &object));
+        // A 1 cm post beside the middle of the line: 0.235 m from it, 0.266 m from both ends.
+        let post = format!(
+            "[[obstacles]]\nkind = \"circle\"\ncenter = [{}, 3.235]\nradius = 0.01\n",
+            push_start.x() - 0.125
+        );
+        let posted = planner(&post);
+        assert!(posted.check_robot_pose(&staging, &object).is_ok());
+        assert!(posted.check_robot_pose(&push_start, &object).is_ok());
+        assert!(!drive_in_clear(&posted, &staging, &push_start, &object));
     }
 
     /// After a push the robot backs off until its disc keeps the transit's object clearance,

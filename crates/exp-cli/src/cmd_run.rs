@@ -114,7 +114,7 @@ pub fn report_json(out: &RunOutcome, wall_secs: f64) -> serde_json::Value {
     let r = &out.report;
     serde_json::json!({
         "success": r.success, "replans": r.replans, "pushes": r.pushes, "collisions": out.collisions,
-        "tracking_pushes": r.tracking_pushes,
+        "tracking_pushes": r.tracking_pushes, "guarded_pushes": r.guarded_pushes,
         "final_error": {"dist_m": r.final_dist_m, "yaw_rad": r.final_yaw_rad},
         "final_object": r.final_object,
         "robot_start": out.robot_start.to_array(),
@@ -143,7 +143,10 @@ pub fn summary_lines(out: &RunOutcome) -> Vec<String> {
             out.collisions,
             if out.collisions == 1 { "" } else { "s" }
         ),
-        format!("{} of them chosen by plan tracking", r.tracking_pushes),
+        format!(
+            "{} of them chosen by plan tracking, {} stopped short by the guard",
+            r.tracking_pushes, r.guarded_pushes
+        ),
         format!(
             "final error {:.3} m, {:.1} deg",
             r.final_dist_m,

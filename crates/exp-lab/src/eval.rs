@@ -179,6 +179,8 @@ pub struct TrialResult {
     pub pushes: usize,
     /// Of those, pushes plan tracking chose instead of the plan's own.
     pub tracking_pushes: usize,
+    /// Of those, pushes execution's guard stopped short.
+    pub guarded_pushes: usize,
     /// Object or robot contacts with obstacles or bounds.
     pub collisions: usize,
     /// Whether the first plan was found.
@@ -227,6 +229,7 @@ impl TrialResult {
             replans: 0,
             pushes: 0,
             tracking_pushes: 0,
+            guarded_pushes: 0,
             collisions: 0,
             first_plan_found: false,
             first_plan_ms: f64::NAN,
@@ -335,6 +338,7 @@ pub fn evaluate(
                 replans: out.report.replans,
                 pushes: out.report.pushes,
                 tracking_pushes: out.report.tracking_pushes,
+                guarded_pushes: out.report.guarded_pushes,
                 collisions: out.collisions,
                 first_plan_found: first.is_some(),
                 first_plan_ms: plan_times_ms.first().copied().unwrap_or(f64::NAN),
@@ -367,7 +371,8 @@ pub struct Summary {
     pub mean_pushes: f64,
     /// Total collisions.
     pub collisions: usize,
-
+    /// Total pushes the guard stopped short.
+    pub guarded_pushes: usize,
     /// Median planning time over every plan made, milliseconds.
     pub plan_time_ms_p50: f64,
     /// 95th percentile of planning time, milliseconds.
@@ -418,6 +423,7 @@ pub fn summarize<'a>(results: impl IntoIterator<Item = &'a TrialResult>) -> Summ
         median_replans: quantile(rs.iter().map(|r| r.replans as f64).collect(), 0.5),
         mean_pushes: rs.iter().map(|r| r.pushes as f64).sum::<f64>() / n,
         collisions: rs.iter().map(|r| r.collisions).sum(),
+        guarded_pushes: rs.iter().map(|r| r.guarded_pushes).sum(),
         plan_time_ms_p50: quantile(
             rs.iter()
                 .flat_map(|r| r.plan_times_ms.iter().copied())

@@ -3,7 +3,7 @@
 use exp_behave::execute::{Event, ExecuteConfig, ReplanReason, execute};
 use exp_behave::explore::ExploreConfig;
 use exp_core::rng::rng_from_seed;
-use exp_core::{Footprint, Global, Library, Map, Object, Robot, Se2};
+use exp_core::{Footprint, Global, Library, Map, Object, Robot, Se2, World as _};
 use exp_rrt::{ExpRrtConfig, ExpRrtPlanner};
 
 use crate::toy::{OBJECT_R, ROBOT_R, Toy, explore_toy};
@@ -104,6 +104,8 @@ fn run_beside_a_wall(guard_m: f64) -> (f64, f64, usize, f64) {
         stopped.len() >= guarded && stopped.len() <= guarded + 1,
         "{report:?}"
     );
+    // The report counts the stopped pushes, one that ends the run included.
+    assert_eq!(report.guarded_pushes, stopped.len(), "{report:?}");
     let farthest = stopped.iter().copied().fold(0.0, f64::max);
     (object_min, robot_min, guarded, farthest)
 }
@@ -139,4 +141,44 @@ fn a_guarded_push_stops_short_of_the_wall_an_unguarded_one_runs_into() {
         robot_min > 0.0,
         "guarded: the robot touched the wall ({robot_min} m)"
     );
+}
+
+/// Settings execution cannot work with are refused before anything moves.
+#[test]
+fn a_bad_guard_distance_is_refused() {
+    let library = straight_library();
+    let map =
+        Map::from_toml_str("name = \"open\"\n[bounds]\nmin = [0.0, 0.0]\nmax = [10.0, 4.0]\n")
+            .unwrap();
+    let planner = ExpRrtPlanner::new(&library, &map, ExpRrtConfig::default()).unwrap();
+    let start = Se2::<Global, Object>::new(2.0, 2.0, 0.0).unwrap();
+    let robot = Se2::<Global, Robot>::new(1.2, 2.0, 0.0).unwrap();
+    let goal = Se2::<Global, Object>::new(7.0, 2.0, 0.0).unwrap();
+    let bad = [
+        ExecuteConfig {
+            guard_m: f64::NAN,
+            ..ExecuteConfig::default()
+        },
+        ExecuteConfig {
+            guard_m: -0.01,
+            ..ExecuteConfig::default()
+        },
+    ];
+    for cfg in bad {
+        let mut world = Toy::new(start, robot, 1, 0.0);
+        let mut lib = library.clone();
+        let err = execute(
+            &mut world,
+            &[&planner],
+            &mut lib,
+            goal,
+            &cfg,
+            &mut rng_from_seed(1),
+            &mut |_: &exp_core::Observation, _: &exp_core::Action| {},
+        )
+        .unwrap_err();
+        let text = err.to_string();
+        assert!(text.contains("guard_m"), "{text}");
+        assert_eq!(world.observe().object, start, "{text}");
+    }
 }

@@ -123,6 +123,8 @@ fn learn_then_run_reaches_the_goal_safely_and_reports_json() {
         "success",
         "replans",
         "pushes",
+        "tracking_pushes",
+        "guarded_pushes",
         "collisions",
         "final_error",
         "plan_time_ms_total",

@@ -355,3 +355,46 @@ fn a_run_over_fewer_objects_and_maps_reproduces_those_trials_of_the_full_run() {
     // Different objects on one map face different worlds.
     assert_ne!(full[4].world_seed, full[0].world_seed);
 }
+
+/// Every push reports where the robot started it against where its experience starts,
+/// placed on the object: within the drive's tolerances (1 cm, 0.02 rad, plus the last
+/// control tick's coasting), and not all exactly there (the figures are measured, not
+/// copied from the plan).
+#[test]
+fn every_push_reports_where_the_robot_started_it() {
+    use exp_behave::execute::Event;
+    use exp_lab::run::{RunOptions, run};
+    let (spec, library) = small_chair_library();
+    let room =
+        map("[[obstacles]]\nkind = \"box\"\ncenter = [5.0, 3.0]\nsize = [1.0, 1.0]\nyaw = 0.6\n");
+    let start: Se2<Global, Object> = Se2::new(1.5, 1.5, 0.0).unwrap();
+    let goal: Se2<Global, Object> = Se2::new(8.5, 4.5, 1.0).unwrap();
+    let opts = RunOptions {
+        seed: 5,
+        ..RunOptions::default()
+    };
+    let drive = opts.execute.drive;
+    let mut lib = library.clone();
+    let out = run(&spec, &mut lib, &room, start, goal, &opts).unwrap();
+    assert!(out.report.pushes > 5, "{:?}", out.report);
+    let errors: Vec<[f64; 3]> = out
+        .report
+        .events
+        .iter()
+        .filter_map(|e| match e {
+            Event::Pushed {
+                robot_start_error, ..
+            } => Some(*robot_start_error),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(errors.len(), out.report.pushes);
+    for [forward, left, turned] in &errors {
+        assert!(
+            forward.hypot(*left) <= drive.pos_tol_m + 0.002,
+            "{forward} {left}"
+        );
+        assert!(turned.abs() <= drive.yaw_tol_rad + 0.005, "{turned}");
+    }
+    assert!(errors.iter().any(|e| e[0].hypot(e[1]) > 1e-4), "{errors:?}");
+}
