@@ -4,8 +4,10 @@
 //! For each step: choose the push (the planned one where the object is on its plan; with
 //! plan tracking, a few centimetres off it, the collision-free experience that lands
 //! nearest the plan's next pose, see [`ExecuteConfig::track`]), travel to its start (a
-//! transit planned around the object where it actually is), replay the experience's
-//! commands open loop, let the object settle, observe.
+//! transit planned around the object where it actually is, to a staging pose
+//! [`ExecuteConfig::approach_m`] behind the start, then a slow straight drive in, checked
+//! along its length; where that line is blocked, a transit to the start itself), replay
+//! the experience's commands open loop, let the object settle, observe.
 //! Tests follow every push. The push itself: is the observed pose inside the push's
 //! learned outcome distribution, placed where the object really started (squared Mahalanobis
 //! distance within a chi-square bound with 3 degrees of freedom)? And the plan: has the
@@ -94,7 +96,8 @@ pub struct ExecuteConfig {
     /// than the way behind is clear. 0 turns backing off off.
     pub backoff_m: f64,
     /// The robot's straight final approach to each push start, metres: its transit ends this
-    /// far behind the start pose (when that spot is free). Default 0.25.
+    /// far behind the start pose when the straight line from there to the start is free
+    /// (every pose along it, 1 cm apart, passes the robot checks). Default 0.25.
     pub approach_m: f64,
     /// Speed limit of that straight final approach, m/s. Default 0.1: the pose controller
     /// lags the robot's acceleration limit, and arriving at 0.5 m/s overshoots the 3 cm gap
