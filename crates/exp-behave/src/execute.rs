@@ -315,11 +315,20 @@ pub enum Event {
         #[serde(default)]
         guarded: bool,
         /// Where the robot started the push, in the frame of the experience's start pose
-        /// placed on the object where it was: `[forward, left, turned]` (metres, radians).
-        /// Learning starts each push exactly at that pose; execution within the drive's
-        /// tolerances ([`DriveConfig::pos_tol_m`], [`DriveConfig::yaw_tol_rad`]).
+        /// placed on the object at `object_start` (where it was when the commands began,
+        /// after the transit): `[forward, left, turned]` (metres, radians). Learning starts
+        /// each push exactly at that pose; execution stops within the drive's tolerances
+        /// ([`DriveConfig::pos_tol_m`], [`DriveConfig::yaw_tol_rad`]) of it as placed on
+        /// the object before the transit, so a nudge during the transit shows here too.
+        /// `None` in reports written before it was recorded.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        robot_start_error: Option<[f64; 3]>,
+        /// The robot arrived by the slow straight drive-in from the staging pose
+        /// ([`ExecuteConfig::approach_m`]), not by a transit to the push start itself
+        /// (where the line from the staging pose is blocked). False in reports written
+        /// before it was recorded.
         #[serde(default)]
-        robot_start_error: [f64; 3],
+        drive_in: bool,
     },
     /// A re-plan was triggered at `object`.
     Replan {
@@ -345,7 +354,7 @@ pub struct ExecutionReport {
     /// ([`ExecuteConfig::track`]).
     #[serde(default)]
     pub tracking_pushes: usize,
-    /// Of those, pushes the guard stopped short ([`ExecuteConfig::guard_m`]), escape pushes
+    /// Of the pushes, those the guard stopped short ([`ExecuteConfig::guard_m`]), escape pushes
     /// included. Each is followed by a re-plan ([`ReplanReason::Guarded`]) unless the run
     /// ends there.
     #[serde(default)]
@@ -661,7 +670,7 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                 continue 'replan;
             }
             // The next step follows (with tracking, `along_plan` skips any the push already
-            // did). Measured on the 240-pair benchmark against staying on the step after a
+            // did). Measured on the 240-pair benchmark (its earlier draw) against staying on the step after a
             // push that fell short (and pushing toward the same pose again): 70.8% success
             // and 60 collisions against 68.3% and 64, for 8.2 re-plans per run against 6.3.
             k = (k + 1).min(plan.steps.len());
@@ -705,8 +714,10 @@ fn push_once<W: World, O: Observer + ?Sized>(
     // in contact range would otherwise be allowed to graze the object all the way.
     let staging: Se2<Global, Robot> =
         push_start * Se2::<Robot, Robot>::new_unchecked(-cfg.approach_m, 0.0, 0.0);
+    // Checked with the bare footprint: a padded planner's object, grown by up to 15 cm,
+    // would block every drive-in to a start 3 cm from the real one.
     let via_staging =
-        cfg.approach_m > 0.0 && drive_in_clear(planner, &staging, &push_start, &now.object);
+        cfg.approach_m > 0.0 && drive_in_clear(bare, &staging, &push_start, &now.object);
     // The transit ends at the staging pose, stopped and aligned; then a straight drive in.
     let mut legs: Vec<Vec<Se2<Global, Robot>>> = Vec::with_capacity(2);
     if let Some(p) = via_staging
@@ -776,6 +787,7 @@ fn push_once<W: World, O: Observer + ?Sized>(
             return Ok(PushOutcome::TransitFailed);
         }
     }
+    let drive_in = legs.len() == 2;
     let arrived = world.observe();
     let start = arrived.object;
     // Where the robot stands against where the push starts, placed on the object where it
@@ -807,6 +819,7 @@ fn push_once<W: World, O: Observer + ?Sized>(
         after,
         guarded,
         robot_start_error,
+        drive_in,
     }))
 }
 
@@ -815,9 +828,11 @@ const DRIVE_IN_STEP_M: f64 = 0.01;
 
 /// Whether the robot may drive straight from `staging` in to `push_start` with the object
 /// at `object`: every pose along the line, [`DRIVE_IN_STEP_M`] apart, passes `planner`'s
-/// robot checks (bounds, obstacles, the object no more than in contact). The push start
-/// itself is left to the planner's push check, which allows the contact a push starts
-/// from; a post or a table corner beside the line, which neither end touches, is found.
+/// robot checks (bounds, obstacles, `planner`'s object footprint overlapped by no more
+/// than the contact tolerance; execution passes the bare-footprint planner). The push
+/// start itself is left out: the push check's robot sweep checks it, with
+/// [`exp_rrt::ExpRrtConfig::push_robot_clearance_m`]. A post or a table corner beside the
+/// line, which neither end touches, is found.
 fn drive_in_clear(
     planner: &ExpRrtPlanner,
     staging: &Se2<Global, Robot>,
@@ -1033,6 +1048,8 @@ struct Pushed {
     guarded: bool,
     /// See [`Event::Pushed::robot_start_error`].
     robot_start_error: [f64; 3],
+    /// See [`Event::Pushed::drive_in`].
+    drive_in: bool,
 }
 
 /// What [`push_once`] did.
@@ -1234,6 +1251,7 @@ fn record_push(
         after,
         guarded,
         robot_start_error,
+        drive_in,
     } = pushed;
     let guarded = *guarded;
     let (own, d2) = push_test(library, chosen, start, after, floor)?;
@@ -1253,7 +1271,8 @@ fn record_push(
         mahalanobis_sq: d2,
         escape: target.is_none(),
         guarded,
-        robot_start_error: *robot_start_error,
+        robot_start_error: Some(*robot_start_error),
+        drive_in: *drive_in,
     });
     Ok(d2)
 }

@@ -144,7 +144,7 @@ pub fn summary_lines(out: &RunOutcome) -> Vec<String> {
             if out.collisions == 1 { "" } else { "s" }
         ),
         format!("{} of them chosen by plan tracking", r.tracking_pushes),
-        format!("{} stopped short by the guard", r.guarded_pushes),
+        format!("stopped short by the guard: {}", r.guarded_pushes),
         format!(
             "final error {:.3} m, {:.1} deg",
             r.final_dist_m,

@@ -179,7 +179,7 @@ pub struct TrialResult {
     pub pushes: usize,
     /// Of those, pushes plan tracking chose instead of the plan's own.
     pub tracking_pushes: usize,
-    /// Of those, pushes execution's guard stopped short.
+    /// Of the pushes, those execution's guard stopped short.
     pub guarded_pushes: usize,
     /// Object or robot contacts with obstacles or bounds.
     pub collisions: usize,
@@ -247,13 +247,16 @@ impl TrialResult {
 }
 
 /// Draws the problems of one map for one object, from the seed and the map's name (not its
-/// place in the list: `--maps` with fewer maps draws the same problems for each).
+/// place in the list: a `--maps` directory holding fewer of the maps draws the same
+/// problems for each). The streams are named (`problems <map>`, `world <object>`, and
+/// `exp bench eval`'s `learn <object>`), so that a map and an object of the same name
+/// draw unrelated ones.
 #[must_use]
 pub fn problems(map: &Map, subject: &Subject, cfg: &EvalConfig) -> Vec<Problem> {
     let spec = ProblemSpec {
         count: cfg.trials,
         min_separation_m: cfg.min_distance_m,
-        seed: substream_seed(cfg.seed, name_index(&map.name)),
+        seed: substream_seed(cfg.seed, name_index(&format!("problems {}", map.name))),
         ..ProblemSpec::default()
     };
     draw_problems(map, &subject.library.object_footprint, &spec)
@@ -261,10 +264,10 @@ pub fn problems(map: &Map, subject: &Subject, cfg: &EvalConfig) -> Vec<Problem> 
 
 /// The seed of the world and planner of trial `trial` of `object` on `map`: from the names,
 /// so that a run over fewer objects or maps gives each trial the world it has in the full
-/// run.
+/// run (see [`problems`] for the streams' names).
 #[must_use]
 pub fn world_seed(seed: u64, object: &str, map: &str, trial: usize) -> u64 {
-    let object = substream_seed(seed, name_index(object));
+    let object = substream_seed(seed, name_index(&format!("world {object}")));
     substream_seed(substream_seed(object, name_index(map)), trial as u64)
 }
 

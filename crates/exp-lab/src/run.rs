@@ -35,13 +35,16 @@ pub struct RunOptions {
     /// footprint. An object that strayed next to a wall or a table is moved out by one
     /// push: of those these checks pass, preferably one after which some push passes the
     /// planners' checks, then the one that ends farthest from the obstacles.
-    /// Measured side by side on the 240-pair benchmark (see docs/results.md): without the
+    /// Measured side by side on the 240-pair benchmark (its earlier, index-keyed draw; see
+    /// docs/results.md): without the
     /// floor in the escape checks 75.0% success and 61 collisions, with it 74.6% and 56,
     /// against 70.4% and 41 without escapes (before the robot's own collisions were fixed).
     pub escape_sigma: Option<exp_core::SigmaParams>,
     /// The simulator.
     pub sim: SimConfig,
-    /// The planner. Default: the paper's settings but at most 12,000 nodes per plan
+    /// The planner (the 240-pair figures below are from docs/results.md, measured on the
+    /// benchmark's earlier, index-keyed draw of problems). Default: the paper's settings
+    /// but at most 12,000 nodes per plan
     /// (not 33,750): execution re-plans from wherever the object is, often a dozen times
     /// per run, and measured on the benchmark the searches that need more nodes than that
     /// were mostly the ones that fail anyway, and took 80% of the planning time. And the 7

@@ -359,7 +359,7 @@ fn a_run_over_fewer_objects_and_maps_reproduces_those_trials_of_the_full_run() {
 /// Every push reports where the robot started it against where its experience starts,
 /// placed on the object: within the drive's tolerances (1 cm, 0.02 rad, plus the last
 /// control tick's coasting), and not all exactly there (the figures are measured, not
-/// copied from the plan).
+/// copied from the plan). In open space the robot arrives by the straight drive-in.
 #[test]
 fn every_push_reports_where_the_robot_started_it() {
     use exp_behave::execute::Event;
@@ -377,18 +377,30 @@ fn every_push_reports_where_the_robot_started_it() {
     let mut lib = library.clone();
     let out = run(&spec, &mut lib, &room, start, goal, &opts).unwrap();
     assert!(out.report.pushes > 5, "{:?}", out.report);
-    let errors: Vec<[f64; 3]> = out
+    let pushed: Vec<(Option<[f64; 3]>, bool)> = out
         .report
         .events
         .iter()
         .filter_map(|e| match e {
             Event::Pushed {
-                robot_start_error, ..
-            } => Some(*robot_start_error),
+                robot_start_error,
+                drive_in,
+                ..
+            } => Some((*robot_start_error, *drive_in)),
             _ => None,
         })
         .collect();
-    assert_eq!(errors.len(), out.report.pushes);
+    assert_eq!(pushed.len(), out.report.pushes);
+    let errors: Vec<[f64; 3]> = pushed.iter().filter_map(|p| p.0).collect();
+    assert_eq!(errors.len(), pushed.len());
+    // In this open room nearly every push is approached by the slow straight drive-in,
+    // whichever planner (the padded ones included) made the plan.
+    let drive_ins = pushed.iter().filter(|p| p.1).count();
+    assert!(
+        drive_ins * 10 >= pushed.len() * 9,
+        "{drive_ins} of {} pushes approached by the drive-in",
+        pushed.len()
+    );
     for [forward, left, turned] in &errors {
         assert!(
             forward.hypot(*left) <= drive.pos_tol_m + 0.002,
