@@ -44,7 +44,10 @@ struct EvalArgs {
     /// Start/goal pairs per object and map.
     #[arg(long, default_value_t = 10)]
     trials: usize,
-    /// Seed of learning, problems and worlds.
+    /// Seed of learning, problems and worlds. Each object's library, each map's problems
+    /// and each trial's world come from this seed and the object's and map's names, so
+    /// fewer `--objects` or a `--maps` directory with fewer maps reruns those trials of the
+    /// full run exactly.
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Worker threads (default: all cores).
@@ -62,7 +65,8 @@ struct EvalArgs {
     #[arg(long, default_value_t = 10)]
     replays: usize,
     /// Use `DIR/<object>.mcap` libraries instead of learning (missing ones are learned and
-    /// saved there).
+    /// saved there). A library is used as found: one learned with another seed, or before
+    /// the libraries were keyed by name, gives other results than learning afresh.
     #[arg(long)]
     libraries: Option<PathBuf>,
     /// Print the report as JSON on stdout.
