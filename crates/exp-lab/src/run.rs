@@ -197,12 +197,16 @@ pub fn check_pose(
     })
 }
 
+/// How far [`robot_start_near`]'s robot disc keeps from the obstacles and the bounds, metres.
+pub const ROBOT_START_MARGIN_M: f64 = 0.02;
+
 /// A collision-free robot pose next to the object, facing it, on the side away from the
 /// goal along the way there.
 ///
 /// Candidates stand around the object at a clearance, every 15 degrees; each must be clear
-/// for the robot's footprint and for its bounding disc (the transit planner's model of the
-/// robot, or no transit could leave it). Of those, the one farthest from the goal by the
+/// for the robot's footprint, and its bounding disc (the transit planner's model of the
+/// robot, or no transit could leave it) must clear the obstacles and the bounds by
+/// [`ROBOT_START_MARGIN_M`] (a robot placed touching a wall starts in collision). Of those, the one farthest from the goal by the
 /// robot's shortest way round the object and the obstacles is chosen (a [`GeodesicField`]):
 /// behind the object as seen from the goal, which in a corridor is the only side from
 /// which the object can be pushed toward it. Ties go to the candidate opposite the goal's
@@ -220,6 +224,10 @@ pub fn robot_start_near(
     let toward_goal = (goal.y() - object.y()).atan2(goal.x() - object.x());
     let disc = exp_core::Footprint::circle(library.robot_footprint.bounding_radius())
         .map_err(Error::Core)?;
+    let padded = exp_core::Footprint::circle(
+        library.robot_footprint.bounding_radius() + ROBOT_START_MARGIN_M,
+    )
+    .map_err(Error::Core)?;
     let candidates: Vec<Se2<Global, Robot>> = (0..24)
         .map(|k| {
             // 0, +15, -15, +30, ... degrees away from "behind the object".
@@ -233,7 +241,9 @@ pub fn robot_start_near(
                 a + std::f64::consts::PI,
             )
         })
-        .filter(|pose| planner.check_robot_pose(pose, object).is_ok() && !map.collides(&disc, pose))
+        .filter(|pose| {
+            planner.check_robot_pose(pose, object).is_ok() && !map.collides(&padded, pose)
+        })
         .collect();
     if candidates.len() > 1 {
         let field = GeodesicField::new(

@@ -2,9 +2,10 @@
 //! (shared by the criterion benchmark, the tests and the evaluation).
 //!
 //! How pairs are drawn ([`draw_problems`]): positions uniform in the bounds, headings
-//! uniform in (-pi, pi]; a position is kept only if a disc of the object's bounding radius
-//! plus [`ProblemSpec::clearance_m`] fits there (so the object fits at any heading, with
-//! room for its uncertainty), and a pair only if start and goal are at least
+//! uniform in (-pi, pi]; a pose is kept only if a disc of the object's bounding radius
+//! plus [`ProblemSpec::clearance_m`] fits at its position (so the object fits at any
+//! heading, with room for its uncertainty) and the footprint itself passes the planner's
+//! collision test there, and a pair only if start and goal are at least
 //! [`ProblemSpec::min_separation_m`] apart and in the same connected region of such
 //! positions (a 5 cm grid, 8-connected). That region test is what "reachable in principle"
 //! means here: the object's bounding disc can slide from one to the other. It does not prove
@@ -156,16 +157,23 @@ impl Regions {
 pub fn draw_problems(map: &Map, object: &Footprint, spec: &ProblemSpec) -> Vec<Problem> {
     let radius = object.bounding_radius() + spec.clearance_m;
     let regions = Regions::new(map, radius);
+    let checker = MapChecker::new(map);
+    let disc = PlacedShape::from_shape(SharedShape::ball(radius), radius);
+    let body = PlacedShape::new(object);
     let mut rng = rng_from_seed(spec.seed);
     let b = map.bounds;
+    // The region label comes from the nearest grid point; the pose itself is checked
+    // exactly, the disc and the footprint with the planner's own test (whose bounds test
+    // bounds a footprint of several parts by its rotated box, which can reach past the
+    // bounding disc).
     let draw = |rng: &mut exp_core::rng::DetRng| {
         let x = rng.random_range(b.min[0]..=b.max[0]);
         let y = rng.random_range(b.min[1]..=b.max[1]);
         let t = rng.random_range(-PI..=PI);
-        (
-            Se2::<Global, Object>::new_unchecked(x, y, t),
-            regions.at(x, y),
-        )
+        let pose = Se2::<Global, Object>::new_unchecked(x, y, t);
+        let fits = !checker.collides(&disc, &Isometry2::translation(x, y))
+            && !checker.collides(&body, pose.isometry());
+        (pose, if fits { regions.at(x, y) } else { 0 })
     };
     let mut out = Vec::with_capacity(spec.count);
     'problems: for _ in 0..spec.count {

@@ -109,6 +109,29 @@ fn the_robot_starts_behind_the_object_as_seen_along_the_way_to_the_goal() {
     assert!(planner.check_robot_pose(&robot, &start).is_ok());
 }
 
+/// A robot start keeps its margin from the walls: with the object placed so that the
+/// candidate straight behind it would have its disc 1 mm inside the bounds, another is
+/// chosen, and every start leaves the disc clear by the margin.
+#[test]
+fn the_robot_does_not_start_touching_a_wall() {
+    use exp_lab::run::ROBOT_START_MARGIN_M;
+    use exp_rrt::synthetic::{KinematicSpec, kinematic_library};
+    let lib = kinematic_library(&KinematicSpec::default());
+    let room = map("");
+    let planner =
+        exp_rrt::ExpRrtPlanner::new(&lib, &room, exp_rrt::ExpRrtConfig::default()).unwrap();
+    let rr = lib.robot_footprint.bounding_radius();
+    let behind = lib.object_footprint.bounding_radius() + rr + 0.15;
+    let goal: Se2<Global, Object> = Se2::new(8.5, 3.0, 0.0).unwrap();
+    for gap in [0.001, 0.01, 0.05] {
+        let start: Se2<Global, Object> = Se2::new(behind + rr + gap, 3.0, 0.0).unwrap();
+        let robot = robot_start_near(&planner, &room, &lib, &start, &goal).unwrap();
+        let wider = Footprint::circle(rr + ROBOT_START_MARGIN_M - 1e-9).unwrap();
+        assert!(!room.collides(&wider, &robot), "gap {gap}: {robot:?}");
+        assert!(planner.check_robot_pose(&robot, &start).is_ok());
+    }
+}
+
 /// Every push an execution makes, the plan's own or one chosen by plan tracking, is
 /// collision-free by the planner's checks from where the object really was when it started
 /// (the bare footprint's checks, which every padded planner of the run implies); without
@@ -176,16 +199,18 @@ fn an_object_hemmed_in_a_narrow_passage_is_moved_on_by_escape_pushes() {
     // room: no push passes the strict checks there (sigma points at 3 standard deviations
     // of the outcome widened by 5 cm and 5 deg), while pushes along it pass the escape
     // checks (at sqrt(3) standard deviations): the run goes on instead of ending.
+    // The passage begins 10 cm from the map's edge, so that the robot has room to start
+    // behind the chair (its disc keeps 2 cm from the bounds).
     let half = 0.45;
     let room = map(&format!(
-        "[[obstacles]]\nkind = \"box\"\ncenter = [1.0, {lo}]\nsize = [2.0, {h}]\n\
-         [[obstacles]]\nkind = \"box\"\ncenter = [1.0, {hi}]\nsize = [2.0, {h}]\n",
+        "[[obstacles]]\nkind = \"box\"\ncenter = [1.1, {lo}]\nsize = [2.0, {h}]\n\
+         [[obstacles]]\nkind = \"box\"\ncenter = [1.1, {hi}]\nsize = [2.0, {h}]\n",
         lo = (3.0 - half) / 2.0,
         hi = 6.0 - (3.0 - half) / 2.0,
         h = 3.0 - half,
     ));
-    let start: Se2<Global, Object> = Se2::new(1.2, 3.0, 0.0).unwrap();
-    let goal: Se2<Global, Object> = Se2::new(7.0, 3.0, 0.0).unwrap();
+    let start: Se2<Global, Object> = Se2::new(1.3, 3.0, 0.0).unwrap();
+    let goal: Se2<Global, Object> = Se2::new(7.1, 3.0, 0.0).unwrap();
     let mut strict_only = RunOptions {
         seed: 3,
         escape_sigma: None,
