@@ -19,7 +19,9 @@
 //! planned one without tracking) is collision-free from where the object really is, re-plan
 //! from the observed pose. A transit that moves the object is stopped at once, and the
 //! object re-planned for where it comes to rest. A push that brings the object or the robot
-//! too close to the furniture is stopped at once too ([`ExecuteConfig::guard_m`]). Stop at success (the paper's criterion: within
+//! too close to the furniture, or that sends the object rolling toward it faster than it
+//! can stop, is stopped at once too ([`ExecuteConfig::guard_m`],
+//! [`ExecuteConfig::guard_lookahead_s`]). Stop at success (the paper's criterion: within
 //! 0.2 m and pi/9 rad of the goal), or after a bounded number of re-plans or pushes.
 //! With [`ExecuteConfig::escape`], an object hemmed in where no push passes the planners'
 //! checks (the tree cannot grow from it) is moved out by one push that looser checks pass,
@@ -163,6 +165,51 @@ pub struct ExecuteConfig {
     /// real robot, set it well above the observation noise.
     #[serde(default = "default_guard")]
     pub guard_m: f64,
+    /// How far ahead the guard looks, seconds: besides where the object is, it checks the
+    /// poses on its way to where it would be after this long at its present velocity
+    /// (estimated over the last [`GUARD_VELOCITY_WINDOW_SECS`]; checked 5 cm apart), and
+    /// stops the push when any comes too close.
+    /// A robot that stops pushing does not stop the object: a caster object rolls on, a
+    /// tray cart on easy wheels 30-40 cm from a quarter of a metre per second, and a guard
+    /// that waits until the object itself is 1.5 cm from the furniture stops it too late.
+    ///
+    /// `None` (the default) learns it from the library: [`learned_lookahead_s`], how long
+    /// the object went on at its speed in the experiences' own waits for rest. `Some(0.0)`
+    /// watches the present pose only. The look-ahead is no model of the object: it
+    /// extrapolates the observed velocity, which over-estimates a coast that slows down.
+    #[serde(default)]
+    pub guard_lookahead_s: Option<f64>,
+}
+
+/// The window over which the guard estimates the object's velocity
+/// ([`ExecuteConfig::guard_lookahead_s`]), seconds; [`learned_lookahead_s`] measures the
+/// experiences' speeds the same way.
+pub const GUARD_VELOCITY_WINDOW_SECS: f64 = 0.2;
+
+/// The look-ahead when the library records no coast ([`learned_lookahead_s`]), seconds.
+pub const DEFAULT_LOOKAHEAD_SECS: f64 = 1.0;
+
+/// The guard's look-ahead learned from a library ([`ExecuteConfig::guard_lookahead_s`]):
+/// for each experience whose sequence records the wait for rest after its last command
+/// ([`exp_core::Sequence::coast`]) and whose object was still moving then (2 cm/s or
+/// more), the distance it rolled on over its speed when the command ended; of those, the
+/// 95th percentile. `None` when no experience has such a coast (a library imported from
+/// logs cut at the last command).
+#[must_use]
+pub fn learned_lookahead_s(library: &Library) -> Option<f64> {
+    let mut secs: Vec<f64> = library
+        .experiences
+        .iter()
+        .filter_map(|e| e.sequence.coast(GUARD_VELOCITY_WINDOW_SECS))
+        .filter(|c| c.speed_mps >= 0.02)
+        .filter_map(|c| c.secs_at_speed())
+        .collect();
+    if secs.is_empty() {
+        return None;
+    }
+    secs.sort_by(f64::total_cmp);
+    let rank = (0.95 * (secs.len() - 1) as f64).round() as usize;
+    Some(secs[rank])
 }
 
 fn default_guard() -> f64 {
@@ -206,6 +253,7 @@ impl Default for ExecuteConfig {
             push_alternatives: 3,
             escape: false,
             guard_m: default_guard(),
+            guard_lookahead_s: None,
         }
     }
 }
@@ -359,6 +407,10 @@ pub struct ExecutionReport {
     /// ends there.
     #[serde(default)]
     pub guarded_pushes: usize,
+    /// The guard's look-ahead, seconds, as configured or learned from the library
+    /// ([`ExecuteConfig::guard_lookahead_s`]).
+    #[serde(default)]
+    pub guard_lookahead_s: f64,
     /// The object's final observed pose.
     pub final_object: [f64; 3],
     /// Distance of the final pose to the goal, metres.
@@ -384,6 +436,7 @@ impl ExecutionReport {
             pushes: 0,
             tracking_pushes: 0,
             guarded_pushes: 0,
+            guard_lookahead_s: 0.0,
             final_object: [0.0; 3],
             final_dist_m: f64::INFINITY,
             final_yaw_rad: f64::INFINITY,
@@ -443,6 +496,27 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             ),
         });
     }
+    if let Some(s) = cfg.guard_lookahead_s
+        && !(s.is_finite() && s >= 0.0)
+    {
+        return Err(Error::Config {
+            reason: format!("guard_lookahead_s must be a finite non-negative number, got {s}"),
+        });
+    }
+    let lookahead_s = cfg.guard_lookahead_s.unwrap_or_else(|| {
+        learned_lookahead_s(library).unwrap_or_else(|| {
+            tracing::info!(
+                secs = DEFAULT_LOOKAHEAD_SECS,
+                "no experience records the object's coast: the guard looks ahead by default"
+            );
+            DEFAULT_LOOKAHEAD_SECS
+        })
+    });
+    tracing::debug!(lookahead_s, "the guard's look-ahead");
+    let cfg = &ExecuteConfig {
+        guard_lookahead_s: Some(lookahead_s),
+        ..cfg.clone()
+    };
     if cfg.monitor
         && cfg.guard_m > 0.0
         && planners
@@ -457,6 +531,7 @@ pub fn execute<W: World, O: Observer + ?Sized>(
     }
     let floor = floor_matrix(&cfg.floor_std);
     let mut report = ExecutionReport::empty();
+    report.guard_lookahead_s = lookahead_s;
     let at_goal = |p: &Se2<Global, Object>| {
         p.distance(&goal) <= cfg.goal_tolerance_m && p.angle_to(&goal) <= cfg.goal_tolerance_rad
     };
@@ -859,11 +934,11 @@ fn replay_push<W: World, O: Observer + ?Sized>(
     observer: &mut O,
 ) -> Result<(exp_core::Observation, bool)> {
     tracing::debug!(time_secs = world.observe().time_secs, "pushing");
-    let guard = PushGuard::new(bare, &world.observe(), cfg);
+    let mut guard = PushGuard::new(bare, &world.observe(), cfg);
     let mut guarded = false;
     for a in sequence.actions() {
         step(world, a, sequence.dt_secs(), observer).map_err(Error::world)?;
-        if guard.as_ref().is_some_and(|g| g.tripped(&world.observe())) {
+        if guard.as_mut().is_some_and(|g| g.tripped(&world.observe())) {
             guarded = true;
             break;
         }
@@ -890,11 +965,17 @@ struct PushGuard<'p> {
     /// contact, which is not watched.
     object_floor: Option<f64>,
     robot_floor: Option<f64>,
+    /// [`ExecuteConfig::guard_lookahead_s`].
+    lookahead_s: f64,
+    /// The object's recent observed poses, oldest first, over the velocity window.
+    recent: std::collections::VecDeque<(f64, Se2<Global, Object>)>,
 }
 
 impl<'p> PushGuard<'p> {
     /// How much closer than at the start a body may come before the guard trips, metres.
     const SLACK_M: f64 = 0.005;
+    /// The spacing of the poses checked along the look-ahead, metres.
+    const AHEAD_STEP_M: f64 = 0.05;
 
     /// `None` when guarding is off (no monitoring, or `guard_m` 0).
     fn new(
@@ -912,6 +993,8 @@ impl<'p> PushGuard<'p> {
             guard_m: g,
             object_floor: Self::floor(g, planner.object_clearance(&at.object, look)),
             robot_floor: Self::floor(g, planner.robot_clearance(&at.robot, look)),
+            lookahead_s: cfg.guard_lookahead_s.unwrap_or(DEFAULT_LOOKAHEAD_SECS),
+            recent: std::iter::once((at.time_secs, at.object)).collect(),
         })
     }
 
@@ -924,15 +1007,49 @@ impl<'p> PushGuard<'p> {
         floor.is_some_and(|f| clearance < f || clearance <= 0.0)
     }
 
+    /// How far the object would go in the look-ahead at its velocity over the window, in
+    /// x, y and yaw (`None` before a second observation, or with no look-ahead).
+    fn ahead(&mut self, obs: &exp_core::Observation) -> Option<[f64; 3]> {
+        self.recent.push_back((obs.time_secs, obs.object));
+        while self.recent.len() > 2
+            && obs.time_secs - self.recent[1].0 >= GUARD_VELOCITY_WINDOW_SECS - 1e-9
+        {
+            self.recent.pop_front();
+        }
+        let (t0, p0) = *self.recent.front()?;
+        let dt = obs.time_secs - t0;
+        if self.lookahead_s <= 0.0 || dt <= 0.0 {
+            return None;
+        }
+        let k = self.lookahead_s / dt;
+        let o = &obs.object;
+        Some([
+            k * (o.x() - p0.x()),
+            k * (o.y() - p0.y()),
+            k * exp_core::wrap_angle(o.theta() - p0.theta()),
+        ])
+    }
+
     /// Whether the push must stop now.
-    fn tripped(&self, obs: &exp_core::Observation) -> bool {
-        let object = self.planner.object_clearance(&obs.object, self.guard_m);
+    fn tripped(&mut self, obs: &exp_core::Observation) -> bool {
+        let now = self.planner.object_clearance(&obs.object, self.guard_m);
+        // The way there, at most 5 cm apart, so that a thin obstacle is not looked past.
+        let o = obs.object;
+        let object = self.ahead(obs).map_or(now, |[dx, dy, dt]| {
+            let n = (dx.hypot(dy) / Self::AHEAD_STEP_M).ceil().clamp(1.0, 32.0) as usize;
+            (1..=n).fold(now, |least, j| {
+                let f = j as f64 / n as f64;
+                let at = Se2::new_unchecked(o.x() + f * dx, o.y() + f * dy, o.theta() + f * dt);
+                least.min(self.planner.object_clearance(&at, self.guard_m))
+            })
+        });
         let robot = self.planner.robot_clearance(&obs.robot, self.guard_m);
         let tripped = Self::past(object, self.object_floor) || Self::past(robot, self.robot_floor);
         if tripped {
             tracing::info!(
                 time_secs = obs.time_secs,
-                object_clearance_m = object,
+                object_clearance_m = now,
+                object_clearance_ahead_m = object,
                 robot_clearance_m = robot,
                 "the push came too close to an obstacle: stopped"
             );
@@ -1745,6 +1862,44 @@ mod tests {
         assert!(posted.check_robot_pose(&staging, &object).is_ok());
         assert!(posted.check_robot_pose(&push_start, &object).is_ok());
         assert!(!drive_in_clear(&posted, &staging, &push_start, &object));
+    }
+
+    /// The guard looks along the object's way, not only at where it would end: an object
+    /// rolling at 0.5 m/s toward a 2 cm wall, 2 m ahead at 4 s, would end past the wall.
+    /// It trips once the velocity is seen; not with no look-ahead, nor for an object that
+    /// creeps toward the wall and would stop well short of it.
+    #[test]
+    fn the_guard_looks_along_the_way_not_past_a_thin_wall() {
+        use exp_rrt::synthetic::{KinematicSpec, kinematic_library};
+        let lib = kinematic_library(&KinematicSpec::default());
+        let map = exp_core::Map::from_toml_str(
+            "name = \"t\"\n[bounds]\nmin = [0.0, 0.0]\nmax = [8.0, 6.0]\n\
+             [[obstacles]]\nkind = \"box\"\ncenter = [2.5, 3.0]\nsize = [0.02, 4.0]\n",
+        )
+        .unwrap();
+        let planner = ExpRrtPlanner::new(&lib, &map, exp_rrt::ExpRrtConfig::default()).unwrap();
+        let robot = Se2::<Global, Robot>::new_unchecked(0.5, 3.0, 0.0);
+        let at = |t: f64, x: f64| exp_core::Observation {
+            time_secs: t,
+            robot,
+            object: pose(x, 3.0, 0.0),
+        };
+        let cfg = |lookahead: f64| ExecuteConfig {
+            guard_lookahead_s: Some(lookahead),
+            ..ExecuteConfig::default()
+        };
+        // The end of the look-ahead is clear: the wall is only in between.
+        let end = pose(1.1 + 4.0 * 0.5, 3.0, 0.0);
+        assert!(planner.object_clearance(&end, 1.0) > 0.05);
+        for (lookahead, speed, trips) in [(4.0, 0.5, true), (0.0, 0.5, false), (4.0, 0.05, false)] {
+            let mut guard = PushGuard::new(&planner, &at(0.0, 1.0), &cfg(lookahead)).unwrap();
+            let x = 1.0 + speed * 0.2;
+            assert_eq!(
+                guard.tripped(&at(0.2, x)),
+                trips,
+                "{lookahead} s, {speed} m/s"
+            );
+        }
     }
 
     /// After a push the robot backs off until its disc keeps the transit's object clearance,

@@ -54,11 +54,11 @@ struct EvalArgs {
     #[arg(long)]
     jobs: Option<usize>,
     /// Configurations, comma-separated: full, no-sigma, no-replan, with-variance-filter,
-    /// no-tracking, no-outcome-floor, no-escape, no-guide, no-guard.
+    /// no-tracking, no-outcome-floor, no-escape, no-guide, no-guard, no-lookahead.
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "full,no-sigma,no-replan,with-variance-filter,no-tracking,no-outcome-floor,no-escape,no-guide,no-guard"
+        default_value = "full,no-sigma,no-replan,with-variance-filter,no-tracking,no-outcome-floor,no-escape,no-guide,no-guard,no-lookahead"
     )]
     variants: Vec<String>,
     /// Replays per sequence when learning.

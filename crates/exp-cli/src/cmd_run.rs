@@ -115,6 +115,7 @@ pub fn report_json(out: &RunOutcome, wall_secs: f64) -> serde_json::Value {
     serde_json::json!({
         "success": r.success, "replans": r.replans, "pushes": r.pushes, "collisions": out.collisions,
         "tracking_pushes": r.tracking_pushes, "guarded_pushes": r.guarded_pushes,
+        "guard_lookahead_s": r.guard_lookahead_s,
         "final_error": {"dist_m": r.final_dist_m, "yaw_rad": r.final_yaw_rad},
         "final_object": r.final_object,
         "robot_start": out.robot_start.to_array(),
@@ -144,7 +145,10 @@ pub fn summary_lines(out: &RunOutcome) -> Vec<String> {
             if out.collisions == 1 { "" } else { "s" }
         ),
         format!("{} of them chosen by plan tracking", r.tracking_pushes),
-        format!("stopped short by the guard: {}", r.guarded_pushes),
+        format!(
+            "stopped short by the guard: {} (looking {:.2} s ahead)",
+            r.guarded_pushes, r.guard_lookahead_s
+        ),
         format!(
             "final error {:.3} m, {:.1} deg",
             r.final_dist_m,

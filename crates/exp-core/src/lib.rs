@@ -70,7 +70,7 @@ pub use geometry::{ConvexPart, Footprint, aabb_inside, placed_aabb, shapes_inter
 pub use library::{Experience, Library, Provenance};
 pub use map::{Bounds, Map, Obstacle};
 pub use parry2d;
-pub use sequence::{Replay, Sample, Sequence};
+pub use sequence::{Coast, Replay, Sample, Sequence};
 pub use similarity::{similarity, similarity_raw, unit_pose};
 pub use uncertainty::{Ellipse, PoseGaussian, SigmaParams, SigmaPoint, Welford, pose_difference};
 pub use world::{Observation, World};

@@ -33,6 +33,25 @@ pub struct Sequence {
     samples: Vec<Sample>,
 }
 
+/// How the object rolled on once the pushing stopped ([`Sequence::coast`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Coast {
+    /// The object's speed when the last push command ended, m/s: the distance its centre
+    /// moved over the window before then, divided by the window.
+    pub speed_mps: f64,
+    /// How far its centre went from there to the last sample, metres (straight line).
+    pub distance_m: f64,
+}
+
+impl Coast {
+    /// The distance over the speed, seconds: how long the object would have to keep its
+    /// speed to go as far (`None` below 1 mm/s, where the ratio means nothing).
+    #[must_use]
+    pub fn secs_at_speed(&self) -> Option<f64> {
+        (self.speed_mps >= 1e-3).then(|| self.distance_m / self.speed_mps)
+    }
+}
+
 /// The expected outcome of replaying a sequence from a given object pose, in the global frame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Replay {
@@ -132,6 +151,29 @@ impl Sequence {
     #[must_use]
     pub fn final_object_in_stationary(&self) -> Se2<Stationary, Object> {
         self.samples[self.samples.len() - 1].object_in_stationary
+    }
+
+    /// How the object rolled on after the last command that is not a stop, with its speed
+    /// measured over `window_secs` (at least one step) before that command ended; `None`
+    /// when no sample follows that command (a sequence that does not record the wait for
+    /// rest) or every command is a stop.
+    #[must_use]
+    pub fn coast(&self, window_secs: f64) -> Option<Coast> {
+        let last = self
+            .samples
+            .iter()
+            .rposition(|s| s.action != Action::stop())?;
+        let end = last + 1;
+        if end >= self.samples.len() {
+            return None;
+        }
+        let steps = ((window_secs / self.dt_secs).round().max(1.0) as usize).min(end);
+        let from = self.samples[end - steps].object_in_stationary;
+        let at = self.samples[end].object_in_stationary;
+        Some(Coast {
+            speed_mps: from.distance(&at) / (steps as f64 * self.dt_secs),
+            distance_m: at.distance(&self.final_object_in_stationary()),
+        })
     }
 
     /// The commands, in order.

@@ -62,11 +62,14 @@ pub enum Variant {
     /// ([`exp_rrt::ExpRrtConfig::push_robot_clearance_m`] 0, the margin that goes with the
     /// guard).
     NoGuard,
+    /// The guard watches where the object is only, not where it is heading
+    /// ([`exp_behave::execute::ExecuteConfig::guard_lookahead_s`] `Some(0.0)`).
+    NoLookahead,
 }
 
 impl Variant {
     /// All variants, full first.
-    pub const ALL: [Variant; 9] = [
+    pub const ALL: [Variant; 10] = [
         Variant::Full,
         Variant::NoSigma,
         Variant::NoReplan,
@@ -76,6 +79,7 @@ impl Variant {
         Variant::NoEscape,
         Variant::NoGuide,
         Variant::NoGuard,
+        Variant::NoLookahead,
     ];
 
     /// The name used in reports.
@@ -91,6 +95,7 @@ impl Variant {
             Variant::NoEscape => "no-escape",
             Variant::NoGuide => "no-guide",
             Variant::NoGuard => "no-guard",
+            Variant::NoLookahead => "no-lookahead",
         }
     }
 
@@ -116,6 +121,7 @@ impl Variant {
                 opts.execute.guard_m = 0.0;
                 opts.planner.push_robot_clearance_m = 0.0;
             }
+            Variant::NoLookahead => opts.execute.guard_lookahead_s = Some(0.0),
         }
     }
 }

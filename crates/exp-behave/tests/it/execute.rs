@@ -30,7 +30,11 @@ fn straight_library() -> Library {
 /// The lowest clearance of the object and of the robot from the wall over a run in a toy
 /// world whose object slips sideways toward the wall (which the toy object passes through,
 /// so contact shows as zero clearance), and the re-plans the guard made.
-fn run_beside_a_wall(guard_m: f64) -> (f64, f64, usize, f64) {
+fn run_beside_a_wall(
+    guard_m: f64,
+    lookahead_s: Option<f64>,
+    coast_secs: f64,
+) -> (f64, f64, usize, f64) {
     let library = straight_library();
     // A wall 0.15 m beside the object (its centre line 0.45 m from the wall's face).
     let map = Map::from_toml_str(
@@ -52,8 +56,10 @@ fn run_beside_a_wall(guard_m: f64) -> (f64, f64, usize, f64) {
     let mut world = Toy::new(start, robot, 1, 0.0);
     // Pushed along +x, the object drifts 1.2 m toward the wall per metre.
     world.slip = 1.2;
+    world.coast_secs = coast_secs;
     let cfg = ExecuteConfig {
         guard_m,
+        guard_lookahead_s: lookahead_s,
         max_replans: 12,
         ..ExecuteConfig::default()
     };
@@ -114,15 +120,17 @@ fn run_beside_a_wall(guard_m: f64) -> (f64, f64, usize, f64) {
 /// Unguarded, execution pushes the object into it; guarded, every push stops short.
 #[test]
 fn a_guarded_push_stops_short_of_the_wall_an_unguarded_one_runs_into() {
-    let (object_min, _, guarded, _) = run_beside_a_wall(0.0);
+    let (object_min, _, guarded, _) = run_beside_a_wall(0.0, Some(0.0), 0.0);
     assert_eq!(guarded, 0);
     assert!(
         object_min <= 0.0,
         "unguarded: the object kept {object_min} m"
     );
 
+    // The toy object stops with the robot, so the guard watches where it is only (the
+    // look-ahead has a test of its own, with an object that coasts).
     let guard = ExecuteConfig::default().guard_m;
-    let (object_min, robot_min, guarded, farthest) = run_beside_a_wall(guard);
+    let (object_min, robot_min, guarded, farthest) = run_beside_a_wall(guard, Some(0.0), 0.0);
     assert!(guarded > 0, "the guard never stopped a push");
     // A guard that stopped every push at once would pass the rest: some push went on
     // until the object neared the wall.
@@ -141,6 +149,83 @@ fn a_guarded_push_stops_short_of_the_wall_an_unguarded_one_runs_into() {
         robot_min > 0.0,
         "guarded: the robot touched the wall ({robot_min} m)"
     );
+}
+
+/// An object that rolls on after the robot stops: a guard that watches only where the
+/// object is stops the push 1.5 cm from the wall, and the object coasts into it; one that
+/// also looks where the object is heading stops it in time.
+#[test]
+fn a_guard_that_looks_ahead_stops_a_coasting_object_short_of_the_wall() {
+    let guard = ExecuteConfig::default().guard_m;
+    // The toy object is pushed at about 0.23 m/s (0.15 along, 0.18 toward the wall) and
+    // rolls on about 0.4 s times that: some 7 cm toward the wall.
+    let coast = 0.4;
+    let (blind, _, _, _) = run_beside_a_wall(guard, Some(0.0), coast);
+    assert!(blind <= 0.0, "the object coasted to {blind} m of the wall");
+    let (object_min, robot_min, guarded, farthest) = run_beside_a_wall(guard, Some(1.0), coast);
+    assert!(guarded > 0, "the guard never stopped a push");
+    // Not every push stopped at once: looking 1 s ahead at 0.18 m/s toward the wall, a
+    // push that starts 15 cm from it still runs a while. (The library of this test was
+    // learned without a coast, so the look-ahead is set, not learned.)
+    assert!(
+        farthest > 0.05,
+        "no stopped push moved the object ({farthest} m)"
+    );
+    assert!(
+        object_min > guard - 0.01,
+        "looking ahead: the object came to {object_min} m of the wall"
+    );
+    assert!(robot_min > 0.0);
+}
+
+/// The learned look-ahead is how long the object keeps its speed in the experiences'
+/// waits for rest: the toy's coast time constant (its coast is speed times the constant,
+/// less the tail the rest test cuts off), 0 for an object that stops with the robot, and
+/// nothing for sequences that end at their last command.
+#[test]
+fn the_guard_learns_how_long_the_object_rolls_on() {
+    use exp_behave::execute::learned_lookahead_s;
+    let cfg = ExploreConfig {
+        directions: 8,
+        durations_secs: vec![1.0, 2.0],
+        turns: vec![],
+        replays: 1,
+        ..ExploreConfig::default()
+    };
+    let library = |coast_secs: f64| {
+        let ex = crate::toy::explore_coasting_toy(&cfg, 5, 0.0, coast_secs);
+        let mut lib = Library::new(
+            "toy",
+            Footprint::circle(OBJECT_R).unwrap(),
+            Footprint::circle(ROBOT_R).unwrap(),
+        );
+        lib.experiences = ex.experiences;
+        lib
+    };
+    // The toy moves before its speed decays, so its coast is speed times the constant
+    // plus half a step.
+    let dt = cfg.dt_secs;
+    for coast_secs in [0.3, 0.6] {
+        let learned = learned_lookahead_s(&library(coast_secs)).unwrap();
+        assert!(
+            learned > 0.85 * coast_secs && learned <= coast_secs + dt / 2.0 + 1e-9,
+            "coast {coast_secs} s: learned {learned} s"
+        );
+    }
+    let still = learned_lookahead_s(&library(0.0)).unwrap();
+    assert!(still.abs() < 1e-9, "no coast: learned {still} s");
+    // A library whose sequences stop at their last command records no coast.
+    let mut cut = library(0.3);
+    for e in &mut cut.experiences {
+        let samples = e.sequence.samples();
+        let last = samples
+            .iter()
+            .rposition(|s| s.action != exp_core::Action::stop())
+            .unwrap();
+        e.sequence =
+            exp_core::Sequence::new(e.sequence.dt_secs(), samples[..=last].to_vec()).unwrap();
+    }
+    assert_eq!(learned_lookahead_s(&cut), None);
 }
 
 /// Settings execution cannot work with are refused before anything moves.
@@ -163,6 +248,14 @@ fn a_bad_guard_distance_is_refused() {
             guard_m: -0.01,
             ..ExecuteConfig::default()
         },
+        ExecuteConfig {
+            guard_lookahead_s: Some(f64::INFINITY),
+            ..ExecuteConfig::default()
+        },
+        ExecuteConfig {
+            guard_lookahead_s: Some(-1.0),
+            ..ExecuteConfig::default()
+        },
     ];
     for cfg in bad {
         let mut world = Toy::new(start, robot, 1, 0.0);
@@ -178,7 +271,7 @@ fn a_bad_guard_distance_is_refused() {
         )
         .unwrap_err();
         let text = err.to_string();
-        assert!(text.contains("guard_m"), "{text}");
+        assert!(text.contains("guard_"), "{text}");
         assert_eq!(world.observe().object, start, "{text}");
     }
 }

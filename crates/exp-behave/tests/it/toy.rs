@@ -16,6 +16,12 @@ pub struct Toy {
     pub cmd: Action,
     /// Sideways slip of the object per metre pushed (seeded).
     pub slip: f64,
+    /// How long the object rolls on once nothing pushes it, seconds (0: it stops with the
+    /// robot): its speed decays with this time constant, so it coasts about its speed
+    /// times this far.
+    pub coast_secs: f64,
+    /// The object's velocity (x, y, yaw per second), for the coast.
+    pub velocity: [f64; 3],
 }
 
 impl Toy {
@@ -37,6 +43,8 @@ impl Toy {
             object,
             cmd: Action::stop(),
             slip,
+            coast_secs: 0.0,
+            velocity: [0.0; 3],
         }
     }
 }
@@ -69,8 +77,23 @@ impl World for Toy {
             let push = -gap;
             let side = exp_core::na::Vector2::new(-dir.y, dir.x) * self.slip * d.norm();
             let p = self.object.position() + dir * push + side;
-            self.object =
+            let moved =
                 Se2::new_unchecked(p.x, p.y, self.object.theta() + 0.3 * self.slip * d.norm());
+            self.velocity = [
+                (moved.x() - self.object.x()) / dt,
+                (moved.y() - self.object.y()) / dt,
+                (moved.theta() - self.object.theta()) / dt,
+            ];
+            self.object = moved;
+        } else if self.coast_secs > 0.0 {
+            let [vx, vy, w] = self.velocity;
+            self.object = Se2::new_unchecked(
+                self.object.x() + vx * dt,
+                self.object.y() + vy * dt,
+                self.object.theta() + w * dt,
+            );
+            let slower = (-dt / self.coast_secs).exp();
+            self.velocity = [vx * slower, vy * slower, w * slower];
         }
         self.t += dt;
         Ok(())
@@ -84,8 +107,22 @@ pub fn explore_toy(
     seed: u64,
     spread: f64,
 ) -> exp_behave::explore::Exploration {
+    explore_coasting_toy(cfg, seed, spread, 0.0)
+}
+
+/// [`explore_toy`] with an object that rolls on for `coast_secs` ([`Toy::coast_secs`]).
+pub fn explore_coasting_toy(
+    cfg: &exp_behave::explore::ExploreConfig,
+    seed: u64,
+    spread: f64,
+    coast_secs: f64,
+) -> exp_behave::explore::Exploration {
     exp_behave::explore::explore(
-        |s| Ok::<_, std::convert::Infallible>(Toy::new(s.object, s.robot, s.seed, spread)),
+        |s| {
+            let mut toy = Toy::new(s.object, s.robot, s.seed, spread);
+            toy.coast_secs = coast_secs;
+            Ok::<_, std::convert::Infallible>(toy)
+        },
         &exp_core::Footprint::circle(OBJECT_R).unwrap(),
         &exp_core::Footprint::circle(ROBOT_R).unwrap(),
         cfg,

@@ -109,3 +109,51 @@ fn bad_timestep_and_empty_are_errors() {
     assert!(Sequence::new(f64::NAN, vec![]).is_err());
     assert!(Sequence::record(0.1, &[], &[], &[]).is_err());
 }
+
+proptest! {
+    /// A push at a steady speed, then a wait in which the object rolls on, slowing step by
+    /// step: `coast` reports the speed over its window and the straight-line distance from
+    /// the last command to the end, whatever the heading, the speed and the window.
+    #[test]
+    fn coast_is_the_speed_at_the_last_command_and_the_distance_after_it(
+        speed in 0.01f64..0.5,
+        heading in -3.1f64..3.1,
+        pushing in 1usize..20,
+        rolling in 0usize..20,
+        window_steps in 1usize..30,
+    ) {
+        let dt = 0.05;
+        let (s, c) = heading.sin_cos();
+        let mut along = vec![0.0];
+        for _ in 0..pushing {
+            along.push(along.last().unwrap() + speed * dt);
+        }
+        for k in 0..rolling {
+            let slower = speed * (rolling - k) as f64 / (rolling + 1) as f64;
+            along.push(along.last().unwrap() + slower * dt);
+        }
+        let object: Vec<Se2<Global, Object>> = along
+            .iter()
+            .map(|d| Se2::new(1.0 + d * c, 2.0 + d * s, 0.3).unwrap())
+            .collect();
+        let robot: Vec<Se2<Global, Robot>> = object
+            .iter()
+            .map(|o| Se2::new(o.x() - 0.5 * c, o.y() - 0.5 * s, heading).unwrap())
+            .collect();
+        let mut actions = vec![Action::new(speed, 0.0, 0.0).unwrap(); pushing];
+        actions.extend(std::iter::repeat_n(Action::stop(), rolling + 1));
+        let seq = Sequence::record(dt, &robot, &actions, &object).unwrap();
+        let coast = seq.coast(window_steps as f64 * dt).unwrap();
+        prop_assert!((coast.speed_mps - speed).abs() < 1e-9, "{coast:?}");
+        let rolled = along[along.len() - 1] - along[pushing];
+        prop_assert!((coast.distance_m - rolled).abs() < 1e-9, "{coast:?} against {rolled}");
+
+        // No wait recorded after the last command, or no command at all: no coast.
+        let cut = Sequence::record(dt, &robot[..pushing], &actions[..pushing], &object[..pushing])
+            .unwrap();
+        prop_assert_eq!(cut.coast(0.2), None);
+        let still = Sequence::record(dt, &robot, &vec![Action::stop(); robot.len()], &object)
+            .unwrap();
+        prop_assert_eq!(still.coast(0.2), None);
+    }
+}
