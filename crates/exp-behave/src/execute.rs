@@ -167,16 +167,23 @@ pub struct ExecuteConfig {
     pub guard_m: f64,
     /// How far ahead the guard looks, seconds: besides where the object is, it checks the
     /// poses on its way to where it would be after this long at its present velocity
-    /// (estimated over the last [`GUARD_VELOCITY_WINDOW_SECS`]; checked 5 cm apart), and
-    /// stops the push when any comes too close.
+    /// (estimated over the last [`GUARD_VELOCITY_WINDOW_SECS`], once that much of the push
+    /// has passed; poses checked where no point of the footprint moves more than 5 cm
+    /// between them), and stops the push when any comes too close. An object that starts
+    /// the push within the guard distance of the furniture is watched at its present pose
+    /// only (see above).
     /// A robot that stops pushing does not stop the object: a caster object rolls on, a
     /// tray cart on easy wheels 30-40 cm from a quarter of a metre per second, and a guard
     /// that waits until the object itself is 1.5 cm from the furniture stops it too late.
     ///
     /// `None` (the default) learns it from the library: [`learned_lookahead_s`], how long
-    /// the object went on at its speed in the experiences' own waits for rest. `Some(0.0)`
-    /// watches the present pose only. The look-ahead is no model of the object: it
-    /// extrapolates the observed velocity, which over-estimates a coast that slows down.
+    /// the object went on at its speed in the experiences' own waits for rest, or
+    /// [`DEFAULT_LOOKAHEAD_SECS`] for a library whose experiences record no coast.
+    /// `Some(0.0)` watches the present pose only. The look-ahead is no model of the object:
+    /// it extrapolates the observed velocity, which over-estimates a coast that slows down.
+    /// It also multiplies the velocity's noise: on a real robot, position noise of sigma
+    /// becomes about sigma times 1.4 times the look-ahead over the window (10 sigma at
+    /// 1.4 s) in the pose looked at.
     #[serde(default)]
     pub guard_lookahead_s: Option<f64>,
 }
@@ -408,7 +415,7 @@ pub struct ExecutionReport {
     #[serde(default)]
     pub guarded_pushes: usize,
     /// The guard's look-ahead, seconds, as configured or learned from the library
-    /// ([`ExecuteConfig::guard_lookahead_s`]).
+    /// ([`ExecuteConfig::guard_lookahead_s`]); 0 when the guard is off.
     #[serde(default)]
     pub guard_lookahead_s: f64,
     /// The object's final observed pose.
@@ -531,7 +538,9 @@ pub fn execute<W: World, O: Observer + ?Sized>(
     }
     let floor = floor_matrix(&cfg.floor_std);
     let mut report = ExecutionReport::empty();
-    report.guard_lookahead_s = lookahead_s;
+    if cfg.monitor && cfg.guard_m > 0.0 {
+        report.guard_lookahead_s = lookahead_s;
+    }
     let at_goal = |p: &Se2<Global, Object>| {
         p.distance(&goal) <= cfg.goal_tolerance_m && p.angle_to(&goal) <= cfg.goal_tolerance_rad
     };
@@ -936,9 +945,16 @@ fn replay_push<W: World, O: Observer + ?Sized>(
     tracing::debug!(time_secs = world.observe().time_secs, "pushing");
     let mut guard = PushGuard::new(bare, &world.observe(), cfg);
     let mut guarded = false;
-    for a in sequence.actions() {
+    // The guard watches the push's commands, not the recorded wait for rest after them:
+    // stopping there would change nothing.
+    let pushing = sequence
+        .samples()
+        .iter()
+        .rposition(|s| s.action != Action::stop())
+        .map_or(0, |last| last + 1);
+    for (i, a) in sequence.actions().enumerate() {
         step(world, a, sequence.dt_secs(), observer).map_err(Error::world)?;
-        if guard.as_mut().is_some_and(|g| g.tripped(&world.observe())) {
+        if i < pushing && guard.as_mut().is_some_and(|g| g.tripped(&world.observe())) {
             guarded = true;
             break;
         }
@@ -974,7 +990,8 @@ struct PushGuard<'p> {
 impl<'p> PushGuard<'p> {
     /// How much closer than at the start a body may come before the guard trips, metres.
     const SLACK_M: f64 = 0.005;
-    /// The spacing of the poses checked along the look-ahead, metres.
+    /// The spacing of the poses checked along the look-ahead, metres: how far any point of
+    /// the footprint moves from one to the next (at most 200 poses, 10 m).
     const AHEAD_STEP_M: f64 = 0.05;
 
     /// `None` when guarding is off (no monitoring, or `guard_m` 0).
@@ -988,12 +1005,22 @@ impl<'p> PushGuard<'p> {
         }
         let g = cfg.guard_m;
         let look = g + Self::SLACK_M;
+        let object_floor = Self::floor(g, planner.object_clearance(&at.object, look));
+        // An object that starts within the guard distance (plus the slack) of the furniture
+        // was planned to pass beside it: its floor is where it starts, less the slack, and
+        // only its present pose is watched, or every slide along a wall would trip.
+        let clear_start = object_floor.is_some_and(|f| f >= g);
         Some(Self {
             planner,
             guard_m: g,
-            object_floor: Self::floor(g, planner.object_clearance(&at.object, look)),
+            object_floor,
             robot_floor: Self::floor(g, planner.robot_clearance(&at.robot, look)),
-            lookahead_s: cfg.guard_lookahead_s.unwrap_or(DEFAULT_LOOKAHEAD_SECS),
+            // `execute` has resolved a learned look-ahead into a number by now.
+            lookahead_s: if clear_start {
+                cfg.guard_lookahead_s.unwrap_or(DEFAULT_LOOKAHEAD_SECS)
+            } else {
+                0.0
+            },
             recent: std::iter::once((at.time_secs, at.object)).collect(),
         })
     }
@@ -1008,7 +1035,7 @@ impl<'p> PushGuard<'p> {
     }
 
     /// How far the object would go in the look-ahead at its velocity over the window, in
-    /// x, y and yaw (`None` before a second observation, or with no look-ahead).
+    /// x, y and yaw (`None` until the window is full, or with no look-ahead).
     fn ahead(&mut self, obs: &exp_core::Observation) -> Option<[f64; 3]> {
         self.recent.push_back((obs.time_secs, obs.object));
         while self.recent.len() > 2
@@ -1018,7 +1045,7 @@ impl<'p> PushGuard<'p> {
         }
         let (t0, p0) = *self.recent.front()?;
         let dt = obs.time_secs - t0;
-        if self.lookahead_s <= 0.0 || dt <= 0.0 {
+        if self.lookahead_s <= 0.0 || dt < GUARD_VELOCITY_WINDOW_SECS - 1e-9 {
             return None;
         }
         let k = self.lookahead_s / dt;
@@ -1036,7 +1063,9 @@ impl<'p> PushGuard<'p> {
         // The way there, at most 5 cm apart, so that a thin obstacle is not looked past.
         let o = obs.object;
         let object = self.ahead(obs).map_or(now, |[dx, dy, dt]| {
-            let n = (dx.hypot(dy) / Self::AHEAD_STEP_M).ceil().clamp(1.0, 32.0) as usize;
+            // Far enough apart that no point of the footprint moves more than the step.
+            let sweep = dx.hypot(dy) + dt.abs() * self.planner.object_radius();
+            let n = (sweep / Self::AHEAD_STEP_M).ceil().clamp(1.0, 200.0) as usize;
             (1..=n).fold(now, |least, j| {
                 let f = j as f64 / n as f64;
                 let at = Se2::new_unchecked(o.x() + f * dx, o.y() + f * dy, o.theta() + f * dt);
@@ -1900,6 +1929,110 @@ mod tests {
                 "{lookahead} s, {speed} m/s"
             );
         }
+    }
+
+    /// A world whose object slides at a set velocity until a set time, whatever the robot
+    /// does, and whose robot moves exactly as commanded.
+    struct Sliding {
+        t: f64,
+        robot: Se2<Global, Robot>,
+        object: Se2<Global, Object>,
+        cmd: Action,
+        velocity: [f64; 2],
+        until_secs: f64,
+    }
+
+    impl World for Sliding {
+        type Error = std::convert::Infallible;
+        fn observe(&self) -> exp_core::Observation {
+            exp_core::Observation {
+                time_secs: self.t,
+                robot: self.robot,
+                object: self.object,
+            }
+        }
+        fn command(&mut self, action: Action) {
+            self.cmd = action;
+        }
+        fn advance(&mut self, dt: f64) -> std::result::Result<(), Self::Error> {
+            let c = self.cmd;
+            self.robot = self.robot * Se2::new_unchecked(c.vx * dt, c.vy * dt, c.vtheta * dt);
+            if self.t < self.until_secs - 1e-9 {
+                let o = self.object;
+                self.object = Se2::new_unchecked(
+                    o.x() + self.velocity[0] * dt,
+                    o.y() + self.velocity[1] * dt,
+                    o.theta(),
+                );
+            }
+            self.t += dt;
+            Ok(())
+        }
+    }
+
+    /// The guard watches a push's commands, not the recorded wait for rest after them,
+    /// where stopping would change nothing: an object that slides 15 cm toward a wall and
+    /// stops 25 cm short of it trips the look-ahead while the robot still pushes, and not
+    /// once the commands have ended. An object that starts beside a wall is watched at its
+    /// present pose only: creeping toward it at 5 mm/s along a slide does not trip the
+    /// guard, which the look-ahead would.
+    #[test]
+    fn the_guard_watches_the_push_and_not_the_wait_after_it() {
+        use exp_rrt::synthetic::{KinematicSpec, kinematic_library};
+        let lib = kinematic_library(&KinematicSpec::default());
+        // The object is a 0.66 m square; the wall's face at x = 4.0.
+        let map = exp_core::Map::from_toml_str(
+            "name = \"t\"\n[bounds]\nmin = [0.0, 0.0]\nmax = [8.0, 6.0]\n\
+             [[obstacles]]\nkind = \"box\"\ncenter = [4.5, 3.0]\nsize = [1.0, 6.0]\n",
+        )
+        .unwrap();
+        let planner = ExpRrtPlanner::new(&lib, &map, exp_rrt::ExpRrtConfig::default()).unwrap();
+        let cfg = ExecuteConfig {
+            guard_lookahead_s: Some(1.0),
+            ..ExecuteConfig::default()
+        };
+        let dt = 0.05;
+        let replay = |object: Se2<Global, Object>, velocity: [f64; 2], pushing: usize| {
+            let robot = Se2::<Global, Robot>::new_unchecked(object.x() - 0.6, object.y(), 0.0);
+            let mut world = Sliding {
+                t: 0.0,
+                robot,
+                object,
+                cmd: Action::stop(),
+                velocity,
+                until_secs: 0.5,
+            };
+            let mut actions = vec![Action::new(0.01, 0.0, 0.0).unwrap(); pushing];
+            actions.extend(std::iter::repeat_n(Action::stop(), 14 - pushing));
+            let seq = exp_core::Sequence::record(dt, &vec![robot; 14], &actions, &vec![object; 14])
+                .unwrap();
+            let (_, guarded) = replay_push(
+                &mut world,
+                &planner,
+                &seq,
+                &cfg,
+                &mut crate::control::NoObserver,
+            )
+            .unwrap();
+            guarded
+        };
+        // 0.3 m/s toward the wall for 0.5 s, from 40 cm to 25 cm of it: the look-ahead
+        // (1 s, 30 cm) reaches the wall once its 0.2 s window is full.
+        let clear = pose(4.0 - 0.33 - 0.4, 3.0, 0.0);
+        assert!(replay(clear, [0.3, 0.0], 10), "pushing for 0.5 s");
+        assert!(
+            !replay(clear, [0.3, 0.0], 3),
+            "pushing for 0.15 s, then the wait"
+        );
+        // 1 cm from the wall, sliding along it and creeping toward it at 5 mm/s: 2.5 mm
+        // closer after 0.5 s, above its floor (5 mm under where it started).
+        let beside = pose(4.0 - 0.33 - 0.01, 3.0, 0.0);
+        assert!(!replay(beside, [0.005, 0.3], 10));
+        // The same creep from 3 cm, clear of the guard distance: the look-ahead, 5 mm
+        // closer in 1 s, is not past the guard; a creep of 2 cm/s is.
+        let near = pose(4.0 - 0.33 - 0.03, 3.0, 0.0);
+        assert!(!replay(near, [0.005, 0.3], 10));
+        assert!(replay(near, [0.02, 0.3], 10));
     }
 
     /// After a push the robot backs off until its disc keeps the transit's object clearance,

@@ -722,6 +722,12 @@ impl ExpRrtPlanner {
         self.checker.clearance(&self.robot, pose.isometry(), max)
     }
 
+    /// The largest distance from the object's origin to its footprint, metres.
+    #[must_use]
+    pub fn object_radius(&self) -> f64 {
+        self.object.radius
+    }
+
     /// The distance from the object footprint at `pose` to the nearest obstacle or the
     /// bounds, metres, capped at `max` (0 in contact; see [`MapChecker::clearance`]).
     #[must_use]

@@ -240,24 +240,36 @@ fn a_bad_guard_distance_is_refused() {
     let robot = Se2::<Global, Robot>::new(1.2, 2.0, 0.0).unwrap();
     let goal = Se2::<Global, Object>::new(7.0, 2.0, 0.0).unwrap();
     let bad = [
-        ExecuteConfig {
-            guard_m: f64::NAN,
-            ..ExecuteConfig::default()
-        },
-        ExecuteConfig {
-            guard_m: -0.01,
-            ..ExecuteConfig::default()
-        },
-        ExecuteConfig {
-            guard_lookahead_s: Some(f64::INFINITY),
-            ..ExecuteConfig::default()
-        },
-        ExecuteConfig {
-            guard_lookahead_s: Some(-1.0),
-            ..ExecuteConfig::default()
-        },
+        (
+            ExecuteConfig {
+                guard_m: f64::NAN,
+                ..ExecuteConfig::default()
+            },
+            "guard_m",
+        ),
+        (
+            ExecuteConfig {
+                guard_m: -0.01,
+                ..ExecuteConfig::default()
+            },
+            "guard_m",
+        ),
+        (
+            ExecuteConfig {
+                guard_lookahead_s: Some(f64::INFINITY),
+                ..ExecuteConfig::default()
+            },
+            "guard_lookahead_s",
+        ),
+        (
+            ExecuteConfig {
+                guard_lookahead_s: Some(-1.0),
+                ..ExecuteConfig::default()
+            },
+            "guard_lookahead_s",
+        ),
     ];
-    for cfg in bad {
+    for (cfg, field) in bad {
         let mut world = Toy::new(start, robot, 1, 0.0);
         let mut lib = library.clone();
         let err = execute(
@@ -271,7 +283,7 @@ fn a_bad_guard_distance_is_refused() {
         )
         .unwrap_err();
         let text = err.to_string();
-        assert!(text.contains("guard_"), "{text}");
+        assert!(text.contains(field), "{text}");
         assert_eq!(world.observe().object, start, "{text}");
     }
 }
