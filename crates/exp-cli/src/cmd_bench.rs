@@ -167,10 +167,7 @@ fn eval(a: &EvalArgs) -> anyhow::Result<()> {
                     &format!("learn {}", spec.name),
                     a.json,
                 );
-                let seed = exp_core::rng::substream_seed(
-                    a.seed,
-                    exp_core::rng::name_index(&format!("learn {}", spec.name)),
-                );
+                let seed = exp_lab::eval::learn_seed(a.seed, &spec.name);
                 let (lib, _) = pool.install(|| {
                     exp_lab::learn::learn(&spec, &sim, &explore, seed, &|n| pb.inc(n as u64))
                 })?;

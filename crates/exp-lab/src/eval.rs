@@ -277,6 +277,13 @@ pub fn world_seed(seed: u64, object: &str, map: &str, trial: usize) -> u64 {
     substream_seed(substream_seed(object, name_index(map)), trial as u64)
 }
 
+/// The seed an object's library is learned with in the benchmark: from its name, so that
+/// a run over fewer objects learns each the library it has in the full run.
+#[must_use]
+pub fn learn_seed(seed: u64, object: &str) -> u64 {
+    substream_seed(seed, name_index(&format!("learn {object}")))
+}
+
 /// Runs every (object, map, trial, variant) combination in parallel on the current rayon
 /// pool. `progress` is called once per finished trial. Results come back in a fixed order.
 pub fn evaluate(

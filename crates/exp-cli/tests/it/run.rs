@@ -310,6 +310,46 @@ fn bench_eval_smoke_has_the_report_shape_and_no_collisions() {
     );
 }
 
+/// The benchmark learns each object's library from the seed and the object's name, not its
+/// place in `--objects`: the chair learned second in a run of two is the chair learned
+/// alone, and another seed learns another chair.
+#[test]
+fn bench_eval_learns_each_library_by_name() {
+    let dir = tmp().join("learn-by-name");
+    let maps = dir.join("maps");
+    std::fs::create_dir_all(&maps).expect("dir");
+    std::fs::copy(room(), maps.join("room.toml")).expect("copy map");
+    let learn = |objects: &str, seed: &str, name: &str| {
+        let libs = dir.join(name);
+        let out = exp()
+            .args(["bench", "eval", "--objects", objects, "--seed", seed])
+            .args([
+                "--trials",
+                "1",
+                "--replays",
+                "1",
+                "--variants",
+                "full",
+                "--json",
+            ])
+            .arg("--maps")
+            .arg(&maps)
+            .arg("--libraries")
+            .arg(&libs)
+            .arg("--out")
+            .arg(dir.join(format!("{name}-out")))
+            .output()
+            .expect("run exp bench eval");
+        success_json(&out);
+        exp_store::load_library(&libs.join("chair.mcap")).expect("chair library saved")
+    };
+    let second = learn("stool,chair", "1", "two");
+    let alone = learn("chair", "1", "alone");
+    assert_eq!(second, alone);
+    let other = learn("chair", "2", "other-seed");
+    assert_ne!(other.experiences, alone.experiences);
+}
+
 /// `--learn` folds every executed push into the library and saves it: the total number of
 /// observations grows by exactly the number of pushes, and nothing else changes.
 #[test]
