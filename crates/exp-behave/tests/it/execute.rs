@@ -128,26 +128,33 @@ fn a_guarded_push_stops_short_of_the_wall_an_unguarded_one_runs_into() {
     );
 
     // The toy object stops with the robot, so the guard watches where it is only (the
-    // look-ahead has a test of its own, with an object that coasts).
+    // look-ahead has a test of its own, with an object that coasts). It moves with the
+    // robot and stops with it: it ends at most one control tick past the guard (the push
+    // speed, 0.15 m/s, for 0.05 s, and the slip's 1.2 times that sideways: under 1 cm).
+    assert_guarded_short_of_the_wall(Some(0.0), 0.0);
+}
+
+/// Runs [`run_beside_a_wall`] with the default guard distance and checks that the guard
+/// stopped some push, that some stopped push still moved the object (a guard that stopped
+/// every push at once would pass the rest), that the object kept within a control tick
+/// of the guard distance from the wall, and that the robot never touched it.
+fn assert_guarded_short_of_the_wall(lookahead_s: Option<f64>, coast_secs: f64) {
     let guard = ExecuteConfig::default().guard_m;
-    let (object_min, robot_min, guarded, farthest) = run_beside_a_wall(guard, Some(0.0), 0.0);
-    assert!(guarded > 0, "the guard never stopped a push");
-    // A guard that stopped every push at once would pass the rest: some push went on
-    // until the object neared the wall.
+    let (object_min, robot_min, guarded, farthest) =
+        run_beside_a_wall(guard, lookahead_s, coast_secs);
+    let run = format!("look-ahead {lookahead_s:?}, coast {coast_secs} s");
+    assert!(guarded > 0, "{run}: the guard never stopped a push");
     assert!(
         farthest > 0.05,
-        "no stopped push moved the object ({farthest} m)"
+        "{run}: no stopped push moved the object ({farthest} m)"
     );
-    // The toy object moves with the robot and stops with it: it ends at most one control
-    // tick past the guard (the push speed, 0.15 m/s, for 0.05 s, and the slip's 1.2 times
-    // that sideways: under 1 cm).
     assert!(
         object_min > guard - 0.01,
-        "guarded: the object came to {object_min} m of the wall, the guard is {guard} m"
+        "{run}: the object came to {object_min} m of the wall, the guard is {guard} m"
     );
     assert!(
         robot_min > 0.0,
-        "guarded: the robot touched the wall ({robot_min} m)"
+        "{run}: the robot touched the wall ({robot_min} m)"
     );
 }
 
@@ -162,20 +169,10 @@ fn a_guard_that_looks_ahead_stops_a_coasting_object_short_of_the_wall() {
     let coast = 0.4;
     let (blind, _, _, _) = run_beside_a_wall(guard, Some(0.0), coast);
     assert!(blind <= 0.0, "the object coasted to {blind} m of the wall");
-    let (object_min, robot_min, guarded, farthest) = run_beside_a_wall(guard, Some(1.0), coast);
-    assert!(guarded > 0, "the guard never stopped a push");
-    // Not every push stopped at once: looking 1 s ahead at 0.18 m/s toward the wall, a
-    // push that starts 15 cm from it still runs a while. (The library of this test was
-    // learned without a coast, so the look-ahead is set, not learned.)
-    assert!(
-        farthest > 0.05,
-        "no stopped push moved the object ({farthest} m)"
-    );
-    assert!(
-        object_min > guard - 0.01,
-        "looking ahead: the object came to {object_min} m of the wall"
-    );
-    assert!(robot_min > 0.0);
+    // Not every push stops at once: looking 1 s ahead at 0.18 m/s toward the wall, a push
+    // that starts 15 cm from it still runs a while. (The library of this test was learned
+    // without a coast, so the look-ahead is set, not learned.)
+    assert_guarded_short_of_the_wall(Some(1.0), coast);
 }
 
 /// The learned look-ahead is how long the object keeps its speed in the experiences'
