@@ -947,11 +947,7 @@ fn replay_push<W: World, O: Observer + ?Sized>(
     let mut guarded = false;
     // The guard watches the push's commands, not the recorded wait for rest after them:
     // stopping there would change nothing.
-    let pushing = sequence
-        .samples()
-        .iter()
-        .rposition(|s| s.action != Action::stop())
-        .map_or(0, |last| last + 1);
+    let pushing = sequence.commands_end().unwrap_or(0);
     for (i, a) in sequence.actions().enumerate() {
         step(world, a, sequence.dt_secs(), observer).map_err(Error::world)?;
         if i < pushing && guard.as_mut().is_some_and(|g| g.tripped(&world.observe())) {
@@ -1758,17 +1754,22 @@ mod tests {
         assert!(far > 100.0, "{far}");
     }
 
-    /// A planner over the synthetic library, with a wall 0.6 m in front of (4, 3) so that
-    /// some pushes from there are unsafe.
-    fn walled_planner() -> ExpRrtPlanner {
+    /// A planner over the synthetic library (a 0.66 m square object, a 0.25 m disc robot)
+    /// in an 8 m x 6 m room with `obstacles` (TOML `[[obstacles]]` tables).
+    fn kinematic_planner(obstacles: &str) -> ExpRrtPlanner {
         use exp_rrt::synthetic::{KinematicSpec, kinematic_library};
         let lib = kinematic_library(&KinematicSpec::default());
-        let map = exp_core::Map::from_toml_str(
-            "name = \"t\"\n[bounds]\nmin = [0.0, 0.0]\nmax = [8.0, 6.0]\n\
-             [[obstacles]]\nkind = \"box\"\ncenter = [5.0, 3.0]\nsize = [0.2, 4.0]\n",
-        )
+        let map = exp_core::Map::from_toml_str(&format!(
+            "name = \"t\"\n[bounds]\nmin = [0.0, 0.0]\nmax = [8.0, 6.0]\n{obstacles}"
+        ))
         .unwrap();
         ExpRrtPlanner::new(&lib, &map, exp_rrt::ExpRrtConfig::default()).unwrap()
+    }
+
+    /// [`kinematic_planner`] with a wall 0.6 m in front of (4, 3) so that some pushes from
+    /// there are unsafe.
+    fn walled_planner() -> ExpRrtPlanner {
+        kinematic_planner("[[obstacles]]\nkind = \"box\"\ncenter = [5.0, 3.0]\nsize = [0.2, 4.0]\n")
     }
 
     /// On the plan, tracking replays the plan's push: from the pose a push was planned
@@ -1867,19 +1868,11 @@ mod tests {
     /// length: a post beside the line that neither end touches blocks it.
     #[test]
     fn the_drive_in_is_checked_between_its_ends() {
-        use exp_rrt::synthetic::{KinematicSpec, kinematic_library};
-        let lib = kinematic_library(&KinematicSpec::default());
         // The robot (a 0.25 m disc) just behind the object (a 0.66 m square), facing it.
         let object = pose(3.0, 3.0, 0.0);
         let push_start = Se2::<Global, Robot>::new_unchecked(3.0 - 0.33 - 0.25 - 0.005, 3.0, 0.0);
         let staging = push_start * Se2::<Robot, Robot>::new_unchecked(-0.25, 0.0, 0.0);
-        let planner = |post: &str| {
-            let map = exp_core::Map::from_toml_str(&format!(
-                "name = \"t\"\n[bounds]\nmin = [0.0, 0.0]\nmax = [8.0, 6.0]\n{post}"
-            ))
-            .unwrap();
-            ExpRrtPlanner::new(&lib, &map, exp_rrt::ExpRrtConfig::default()).unwrap()
-        };
+        let planner = kinematic_planner;
         let open = planner("");
         assert!(drive_in_clear(&open, &staging, &push_start, &object));
         // A 1 cm post beside the middle of the line: 0.235 m from it, 0.266 m from both ends.
@@ -1899,14 +1892,9 @@ mod tests {
     /// creeps toward the wall and would stop well short of it.
     #[test]
     fn the_guard_looks_along_the_way_not_past_a_thin_wall() {
-        use exp_rrt::synthetic::{KinematicSpec, kinematic_library};
-        let lib = kinematic_library(&KinematicSpec::default());
-        let map = exp_core::Map::from_toml_str(
-            "name = \"t\"\n[bounds]\nmin = [0.0, 0.0]\nmax = [8.0, 6.0]\n\
-             [[obstacles]]\nkind = \"box\"\ncenter = [2.5, 3.0]\nsize = [0.02, 4.0]\n",
-        )
-        .unwrap();
-        let planner = ExpRrtPlanner::new(&lib, &map, exp_rrt::ExpRrtConfig::default()).unwrap();
+        let planner = kinematic_planner(
+            "[[obstacles]]\nkind = \"box\"\ncenter = [2.5, 3.0]\nsize = [0.02, 4.0]\n",
+        );
         let robot = Se2::<Global, Robot>::new_unchecked(0.5, 3.0, 0.0);
         let at = |t: f64, x: f64| exp_core::Observation {
             time_secs: t,
@@ -1978,15 +1966,10 @@ mod tests {
     /// guard, which the look-ahead would.
     #[test]
     fn the_guard_watches_the_push_and_not_the_wait_after_it() {
-        use exp_rrt::synthetic::{KinematicSpec, kinematic_library};
-        let lib = kinematic_library(&KinematicSpec::default());
         // The object is a 0.66 m square; the wall's face at x = 4.0.
-        let map = exp_core::Map::from_toml_str(
-            "name = \"t\"\n[bounds]\nmin = [0.0, 0.0]\nmax = [8.0, 6.0]\n\
-             [[obstacles]]\nkind = \"box\"\ncenter = [4.5, 3.0]\nsize = [1.0, 6.0]\n",
-        )
-        .unwrap();
-        let planner = ExpRrtPlanner::new(&lib, &map, exp_rrt::ExpRrtConfig::default()).unwrap();
+        let planner = kinematic_planner(
+            "[[obstacles]]\nkind = \"box\"\ncenter = [4.5, 3.0]\nsize = [1.0, 6.0]\n",
+        );
         let cfg = ExecuteConfig {
             guard_lookahead_s: Some(1.0),
             ..ExecuteConfig::default()
@@ -2039,16 +2022,10 @@ mod tests {
     /// and never into a wall behind it.
     #[test]
     fn backing_off_clears_the_object_but_stops_short_of_a_wall() {
-        use exp_core::Map;
-        use exp_rrt::ExpRrtConfig;
-        use exp_rrt::synthetic::{KinematicSpec, kinematic_library};
-        let lib = kinematic_library(&KinematicSpec::default());
-        let map = |wall_x: f64| {
-            Map::from_toml_str(&format!(
-                "name = \"t\"\n[bounds]\nmin = [0.0, 0.0]\nmax = [8.0, 6.0]\n\
-                 [[obstacles]]\nkind = \"box\"\ncenter = [{wall_x}, 3.0]\nsize = [0.2, 4.0]\n"
+        let planner = |wall_x: f64| {
+            kinematic_planner(&format!(
+                "[[obstacles]]\nkind = \"box\"\ncenter = [{wall_x}, 3.0]\nsize = [0.2, 4.0]\n"
             ))
-            .unwrap()
         };
         let cfg = ExecuteConfig::default();
         // The robot (a 0.25 m disc) right against the back face of the object (0.66 m square).
@@ -2061,7 +2038,7 @@ mod tests {
         };
         let back = |d: f64| robot * Se2::<Robot, Robot>::new_unchecked(-d, 0.0, 0.0);
         // Open floor behind: it backs off at least `backoff_m` and until clear.
-        let open = ExpRrtPlanner::new(&lib, &map(7.5), ExpRrtConfig::default()).unwrap();
+        let open = planner(7.5);
         let d = backoff_distance(&open, &here, &cfg);
         assert!(d >= cfg.backoff_m - 1e-9, "{d}");
         assert!(open.robot_clear_of_object(&back(d), &object), "{d}");
@@ -2078,7 +2055,7 @@ mod tests {
         // A wall whose face is 0.1 m behind the robot's back (0.35 m behind its centre): it
         // stops short of it, its pose still free.
         let wall_x = robot.x() - 0.25 - 0.1 - 0.1;
-        let walled = ExpRrtPlanner::new(&lib, &map(wall_x), ExpRrtConfig::default()).unwrap();
+        let walled = planner(wall_x);
         let d = backoff_distance(&walled, &here, &cfg);
         assert!(d > 0.0 && d < 0.1 + 1e-9, "{d}");
         assert!(walled.check_robot_pose(&back(d), &object).is_ok());

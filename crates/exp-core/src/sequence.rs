@@ -153,17 +153,23 @@ impl Sequence {
         self.samples[self.samples.len() - 1].object_in_stationary
     }
 
+    /// The index just past the last command that is not a stop: the samples before it push,
+    /// the ones from it on record the wait for rest. `None` when every command is a stop.
+    #[must_use]
+    pub fn commands_end(&self) -> Option<usize> {
+        self.samples
+            .iter()
+            .rposition(|s| s.action != Action::stop())
+            .map(|last| last + 1)
+    }
+
     /// How the object rolled on after the last command that is not a stop, with its speed
     /// measured over `window_secs` (at least one step) before that command ended; `None`
     /// when no sample follows that command (a sequence that does not record the wait for
     /// rest) or every command is a stop.
     #[must_use]
     pub fn coast(&self, window_secs: f64) -> Option<Coast> {
-        let last = self
-            .samples
-            .iter()
-            .rposition(|s| s.action != Action::stop())?;
-        let end = last + 1;
+        let end = self.commands_end()?;
         if end >= self.samples.len() {
             return None;
         }

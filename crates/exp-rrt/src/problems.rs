@@ -82,9 +82,7 @@ struct Regions {
 }
 
 impl Regions {
-    fn new(map: &Map, radius: f64) -> Self {
-        let checker = MapChecker::new(map);
-        let disc = PlacedShape::from_shape(SharedShape::ball(radius), radius);
+    fn new(map: &Map, checker: &MapChecker, disc: &PlacedShape) -> Self {
         let origin = map.bounds.min;
         let nx = ((map.bounds.max[0] - origin[0]) / GRID_M).floor() as usize + 1;
         let ny = ((map.bounds.max[1] - origin[1]) / GRID_M).floor() as usize + 1;
@@ -95,7 +93,7 @@ impl Regions {
                     origin[0] + x as f64 * GRID_M,
                     origin[1] + y as f64 * GRID_M,
                 );
-                !checker.collides(&disc, &iso)
+                !checker.collides(disc, &iso)
             })
             .collect();
         let mut label = vec![0u32; nx * ny];
@@ -156,9 +154,9 @@ impl Regions {
 #[must_use]
 pub fn draw_problems(map: &Map, object: &Footprint, spec: &ProblemSpec) -> Vec<Problem> {
     let radius = object.bounding_radius() + spec.clearance_m;
-    let regions = Regions::new(map, radius);
     let checker = MapChecker::new(map);
     let disc = PlacedShape::from_shape(SharedShape::ball(radius), radius);
+    let regions = Regions::new(map, &checker, &disc);
     let body = PlacedShape::new(object);
     let mut rng = rng_from_seed(spec.seed);
     let b = map.bounds;

@@ -214,13 +214,10 @@ fn the_guard_learns_how_long_the_object_rolls_on() {
     // A library whose sequences stop at their last command records no coast.
     let mut cut = library(0.3);
     for e in &mut cut.experiences {
-        let samples = e.sequence.samples();
-        let last = samples
-            .iter()
-            .rposition(|s| s.action != exp_core::Action::stop())
-            .unwrap();
+        let end = e.sequence.commands_end().unwrap();
         e.sequence =
-            exp_core::Sequence::new(e.sequence.dt_secs(), samples[..=last].to_vec()).unwrap();
+            exp_core::Sequence::new(e.sequence.dt_secs(), e.sequence.samples()[..end].to_vec())
+                .unwrap();
     }
     assert_eq!(learned_lookahead_s(&cut), None);
 }

@@ -143,6 +143,7 @@ proptest! {
         let mut actions = vec![Action::new(speed, 0.0, 0.0).unwrap(); pushing];
         actions.extend(std::iter::repeat_n(Action::stop(), rolling + 1));
         let seq = Sequence::record(dt, &robot, &actions, &object).unwrap();
+        prop_assert_eq!(seq.commands_end(), Some(pushing));
         let coast = seq.coast(window_steps as f64 * dt).unwrap();
         prop_assert!((coast.speed_mps - speed).abs() < 1e-9, "{coast:?}");
         let rolled = along[along.len() - 1] - along[pushing];
