@@ -223,6 +223,67 @@ pub fn follow_path_guarded<W: World, O: Observer + ?Sized>(
     Ok(Followed::Reached)
 }
 
+/// How finely [`follow_path_leaving`] searches the first segment for where the robot may
+/// turn, metres.
+pub const LEAVE_STEP_M: f64 = 0.02;
+
+/// [`follow_path_guarded`] for a robot that may not turn on the spot where it stands: its
+/// corners, turning, sweep out to its bounding disc, and `clear` says where that disc is
+/// clear of the object beside it. The robot leaves along the first segment without
+/// turning (it is holonomic) to the first point of it (every [`LEAVE_STEP_M`]) that is
+/// `clear`, turns there on the spot and goes on as `cfg` says. Where no point of the first
+/// segment short of its end is clear, or `fits` (the footprint keeps clear of the object)
+/// fails for a pose on the way out at the start's heading, it turns as it drives the whole
+/// first segment instead: turning as it drives a short way, it would turn almost on the
+/// spot, and sweep its corners into the object. `path[0]` is where the robot stands.
+///
+/// Turning while it drives, the robot swings off the straight segment a planner checked
+/// (see [`DriveConfig::turn_in_place_rad`]), the more the longer the segment: measured in
+/// exp-sim from beside a tray cart, 2.1 cm off a 3.7 m segment turned through 1 rad,
+/// against 0.4 mm leaving without turning. In a benchmark run (tray cart, hall) a robot
+/// turning through 0.8 rad along such a segment clipped a post that the transit
+/// planner's 3 cm clearance kept the segment from.
+pub fn follow_path_leaving<W: World, O: Observer + ?Sized>(
+    world: &mut W,
+    path: &[Se2<Global, Robot>],
+    cfg: &DriveConfig,
+    clear: impl Fn(&Se2<Global, Robot>) -> bool,
+    fits: impl Fn(&Se2<Global, Robot>) -> bool,
+    observer: &mut O,
+    mut stop: impl FnMut(&Observation) -> bool,
+) -> Result<Followed, W::Error> {
+    if path.len() < 2 {
+        return follow_path_guarded(world, path, cfg, observer, stop);
+    }
+    let away = DriveConfig {
+        turn_in_place_rad: std::f64::consts::PI,
+        ..*cfg
+    };
+    let (a, b) = (path[0], path[1]);
+    let steps = (a.distance(&b) / LEAVE_STEP_M).ceil().max(1.0) as usize;
+    let along = |k: usize, theta: f64| {
+        let p = a.position() + (b.position() - a.position()) * (k as f64 / steps as f64);
+        Se2::<Global, Robot>::new_unchecked(p.x, p.y, theta)
+    };
+    // The first clear point short of the end, and every pose before it fitting.
+    let out = (1..steps)
+        .find(|&k| clear(&along(k, a.theta())))
+        .filter(|&k_out| (1..=k_out).all(|k| fits(&along(k, a.theta()))))
+        .map(|k| along(k, a.theta()));
+    let Some(out) = out else {
+        // Turn along the whole first segment.
+        return match follow_path_guarded(world, &path[..2], &away, observer, &mut stop)? {
+            Followed::Reached => follow_path_guarded(world, &path[1..], cfg, observer, stop),
+            other => Ok(other),
+        };
+    };
+    // Out without turning (the start's heading), then on the spot to the next waypoint's.
+    let rest: Vec<Se2<Global, Robot>> = std::iter::once(out)
+        .chain(path[1..].iter().copied())
+        .collect();
+    follow_path_guarded(world, &rest, cfg, observer, stop)
+}
+
 /// Holds the robot still until the object is at rest (see [`RestConfig`]) or the timeout.
 /// Returns the last observation and whether the object came to rest.
 pub fn settle<W: World, O: Observer + ?Sized>(

@@ -42,7 +42,8 @@ use exp_rrt::{ExpRrtPlanner, Plan};
 use serde::{Deserialize, Serialize};
 
 use crate::control::{
-    DriveConfig, Followed, Observer, RestConfig, follow_path, follow_path_guarded, settle, step,
+    DriveConfig, Followed, Observer, RestConfig, follow_path, follow_path_guarded,
+    follow_path_leaving, settle, step,
 };
 use crate::error::{Error, Result};
 
@@ -844,8 +845,7 @@ fn push_once<W: World, O: Observer + ?Sized>(
             beyond = if off { beyond + 1 } else { 0 };
             cfg.monitor && beyond >= 3
         };
-        let turn_at_start = i > 0 || planner.robot_clear_of_object(&now.robot, &now.object);
-        let followed = follow_leg(world, leg, drive, turn_at_start, observer, moved);
+        let followed = follow_leg(world, leg, drive, planner, i > 0, &now, observer, moved);
         let followed = followed.map_err(Error::world)?;
         tracing::debug!(
             leg = i,
@@ -1083,29 +1083,38 @@ impl<'p> PushGuard<'p> {
     }
 }
 
-/// Follows one transit leg. Turning on the spot sweeps the robot's corners out to its
-/// bounding disc: without `turn_at_start` (the disc is not clear of the object, just after a
-/// push where backing off stopped short of the furniture behind) the first segment turns
-/// while it drives away, and the rest turns on the spot as `drive` says.
+/// The gap the robot's footprint keeps from the object's when it leaves a push start
+/// without turning, metres (or the gap it starts with, if less; see
+/// [`follow_path_leaving`]).
+const LEAVE_GAP_M: f64 = 0.01;
+
+/// Follows one transit leg, from where the robot stood at `now`: turning on the spot as
+/// `drive` says for a later leg or a robot whose disc is clear of the object, else (just
+/// after a push where backing off stopped short of the furniture behind) leaving without
+/// turning first where its footprint keeps [`LEAVE_GAP_M`] from the object
+/// ([`follow_path_leaving`]).
+#[allow(clippy::too_many_arguments)]
 fn follow_leg<W: World, O: Observer + ?Sized>(
     world: &mut W,
     leg: &[Se2<Global, Robot>],
     drive: &DriveConfig,
-    turn_at_start: bool,
+    planner: &ExpRrtPlanner,
+    later_leg: bool,
+    now: &exp_core::Observation,
     observer: &mut O,
-    mut moved: impl FnMut(&exp_core::Observation) -> bool,
+    moved: impl FnMut(&exp_core::Observation) -> bool,
 ) -> std::result::Result<Followed, W::Error> {
-    if turn_at_start || leg.len() < 2 {
+    let object = &now.object;
+    if later_leg || planner.robot_clear_of_object(&now.robot, object) {
         return follow_path_guarded(world, leg, drive, observer, moved);
     }
-    let away = DriveConfig {
-        turn_in_place_rad: std::f64::consts::PI,
-        ..*drive
-    };
-    match follow_path_guarded(world, &leg[..2], &away, observer, &mut moved)? {
-        Followed::Reached => follow_path_guarded(world, &leg[1..], drive, observer, &mut moved),
-        other => Ok(other),
-    }
+    let clear = |r: &Se2<Global, Robot>| planner.robot_clear_of_object(r, object);
+    let gap = leg
+        .first()
+        .map_or(0.0, |r| planner.robot_object_gap(r, object))
+        .min(LEAVE_GAP_M);
+    let fits = |r: &Se2<Global, Robot>| planner.robot_object_gap(r, object) >= gap;
+    follow_path_leaving(world, leg, drive, clear, fits, observer, moved)
 }
 
 /// After a push the robot stands against the object: it backs off along the way it came

@@ -54,11 +54,12 @@ struct EvalArgs {
     #[arg(long)]
     jobs: Option<usize>,
     /// Configurations, comma-separated: full, no-sigma, no-replan, with-variance-filter,
-    /// no-tracking, no-outcome-floor, no-escape, no-guide, no-guard, no-lookahead.
+    /// no-tracking, no-outcome-floor, no-escape, no-guide, no-guard, no-lookahead,
+    /// seven-sigma.
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "full,no-sigma,no-replan,with-variance-filter,no-tracking,no-outcome-floor,no-escape,no-guide,no-guard,no-lookahead"
+        default_value = "full,no-sigma,no-replan,with-variance-filter,no-tracking,no-outcome-floor,no-escape,no-guide,no-guard,no-lookahead,seven-sigma"
     )]
     variants: Vec<String>,
     /// Replays per sequence when learning.

@@ -206,6 +206,55 @@ impl<A, B> PoseGaussian<A, B> {
         ]
     }
 
+    /// 26 poses on the ellipsoid the sigma points lie on (squared Mahalanobis distance
+    /// `3 + kappa` from the mean): the 6 sigma points (`sigma_points(params)[1..]`, in
+    /// that order), then the 12 edge directions `(+-1, +-1, 0) / sqrt(2)` and so on, then
+    /// the 8 corner directions `(+-1, +-1, +-1) / sqrt(3)`, each mapped through the same
+    /// square root of the covariance.
+    ///
+    /// The sigma points reproduce the Gaussian's moments, but as a test of where the
+    /// outcome may end they see only 6 directions: a pose 3 sigma out in x and heading at
+    /// once, as far out as the sigma points, lies between them. A collision check at these
+    /// 26 leaves no direction more than 28 degrees (in the whitened space) from a checked
+    /// one, against 55 degrees for the sigma points.
+    #[must_use]
+    pub fn surface_points(&self, params: SigmaParams) -> [Se2<A, B>; 26] {
+        let s = self.sqrt_covariance() * (3.0 + params.kappa).sqrt();
+        let (h, t) = (std::f64::consts::FRAC_1_SQRT_2, 1.0 / 3f64.sqrt());
+        let mut dirs = [Vector3::zeros(); 26];
+        let mut n = 0;
+        let mut push = |v: Vector3<f64>| {
+            dirs[n] = v;
+            n += 1;
+        };
+        for i in 0..3 {
+            for sign in [1.0, -1.0] {
+                let mut v = Vector3::zeros();
+                v[i] = sign;
+                push(v);
+            }
+        }
+        for (i, j) in [(0, 1), (0, 2), (1, 2)] {
+            for (a, b) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+                let mut v = Vector3::zeros();
+                v[i] = a * h;
+                v[j] = b * h;
+                push(v);
+            }
+        }
+        for a in [1.0, -1.0] {
+            for b in [1.0, -1.0] {
+                for c in [1.0, -1.0] {
+                    push(Vector3::new(a * t, b * t, c * t));
+                }
+            }
+        }
+        dirs.map(|u| {
+            let v = self.mean + s * u;
+            Se2::new_unchecked(v.x, v.y, v.z)
+        })
+    }
+
     /// Mahalanobis distance of `pose` from the mean, the angle difference wrapped.
     ///
     /// Degenerate directions (eigenvalues below 1e-9 of the largest, or exactly zero) use a

@@ -65,11 +65,14 @@ pub enum Variant {
     /// The guard watches where the object is only, not where it is heading
     /// ([`exp_behave::execute::ExecuteConfig::guard_lookahead_s`] `Some(0.0)`).
     NoLookahead,
+    /// The outcome checked at the paper's 7 sigma points only, not also at the 20 points
+    /// of their ellipsoid between them ([`exp_rrt::ExpRrtConfig::sigma_surface`] off).
+    SevenSigma,
 }
 
 impl Variant {
     /// All variants, full first.
-    pub const ALL: [Variant; 10] = [
+    pub const ALL: [Variant; 11] = [
         Variant::Full,
         Variant::NoSigma,
         Variant::NoReplan,
@@ -80,6 +83,7 @@ impl Variant {
         Variant::NoGuide,
         Variant::NoGuard,
         Variant::NoLookahead,
+        Variant::SevenSigma,
     ];
 
     /// The name used in reports.
@@ -96,6 +100,7 @@ impl Variant {
             Variant::NoGuide => "no-guide",
             Variant::NoGuard => "no-guard",
             Variant::NoLookahead => "no-lookahead",
+            Variant::SevenSigma => "seven-sigma",
         }
     }
 
@@ -122,6 +127,7 @@ impl Variant {
                 opts.planner.push_robot_clearance_m = 0.0;
             }
             Variant::NoLookahead => opts.execute.guard_lookahead_s = Some(0.0),
+            Variant::SevenSigma => opts.planner.sigma_surface = false,
         }
     }
 }

@@ -11,8 +11,9 @@
 //! does (default 0.5); `--clearance` inflates the object's footprint (default 0, the bare
 //! footprint; `exp run` tries 0.15 and 0.03 first). `--run` checks with the settings `exp
 //! run` plans with instead of the planner's defaults: no variance filter, sigma points at
-//! 3 standard deviations (`kappa = 6`), the outcome widened by (5 cm, 5 cm, 5 deg), the
-//! robot kept 2 cm from the furniture along pushes.
+//! 3 standard deviations (`kappa = 6`) and the 20 points of their ellipsoid between them,
+//! the outcome widened by (5 cm, 5 cm, 5 deg), the robot kept 2 cm from the furniture along
+//! pushes.
 //! `--run --kappa=0` gives its escape checks.
 
 use std::collections::BTreeMap;
@@ -53,6 +54,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         };
         config.outcome_floor_std = [0.05, 0.05, 5f64.to_radians()];
         config.push_robot_clearance_m = 0.02;
+        config.sigma_surface = true;
     }
     if clearance > 0.0 {
         library.object_footprint = library.object_footprint.inflated(clearance);
@@ -72,6 +74,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             PushVerdict::Free => "free".to_owned(),
             PushVerdict::MeanCollides => "mean collides".to_owned(),
             PushVerdict::SigmaPointCollides(_) => "a sigma point collides".to_owned(),
+            PushVerdict::SurfacePointCollides(_) => {
+                "a point between the sigma points collides".to_owned()
+            }
             PushVerdict::ObjectSweepCollides(_) => "object sweep collides".to_owned(),
             PushVerdict::RobotSweepCollides(_) => "robot sweep collides".to_owned(),
         };

@@ -167,6 +167,15 @@ pub struct ExpRrtConfig {
     /// Check the object at the 7 sigma points (default); `false` checks the mean only
     /// (an ablation).
     pub check_sigma_points: bool,
+    /// With `check_sigma_points`, also check the object at 20 more points of the ellipsoid
+    /// the sigma points lie on ([`exp_core::PoseGaussian::surface_points`]: the edge and
+    /// corner directions between the sigma points; default `false`, the paper's 7). The
+    /// sigma points see the outcome 3 sigma out along 6 directions only, so that a push
+    /// ending 3 sigma out in position and heading at once (a cart turned as it drifts
+    /// toward a wall) passes unchecked; with these, no direction of the ellipsoid is more
+    /// than 28 degrees (whitened) from a checked one. They cost a footprint test each, only
+    /// where the broad phase finds furniture near.
+    pub sigma_surface: bool,
     /// Largest motion of any footprint point between two checked poses of a swept
     /// trajectory, metres (default 0.05: no obstacle 5 cm thick can be skipped).
     pub collision_step_m: f64,
@@ -222,6 +231,7 @@ impl Default for ExpRrtConfig {
             sigma: SigmaParams::default(),
             outcome_floor_std: [0.0; 3],
             check_sigma_points: true,
+            sigma_surface: false,
             collision_step_m: 0.05,
             push_robot_clearance_m: 0.0,
             transits: true,
@@ -424,6 +434,10 @@ pub enum PushVerdict {
     MeanCollides,
     /// The object at this sigma point (1-6; 0 is the mean) collides.
     SigmaPointCollides(usize),
+    /// The object at this point of the sigma ellipsoid collides (6-25 of
+    /// [`exp_core::PoseGaussian::surface_points`]; the first 6 are the sigma points), with
+    /// [`ExpRrtConfig::sigma_surface`].
+    SurfacePointCollides(usize),
     /// The object's swept footprint collides at this sample along the push (or, from a
     /// start in contact, cuts deeper than the start).
     ObjectSweepCollides(usize),
@@ -720,6 +734,23 @@ impl ExpRrtPlanner {
     #[must_use]
     pub fn robot_clearance(&self, pose: &Se2<Global, Robot>, max: f64) -> f64 {
         self.checker.clearance(&self.robot, pose.isometry(), max)
+    }
+
+    /// The distance between the robot's footprint at `robot` and the object's at
+    /// `object`, metres (0 when they touch or overlap).
+    #[must_use]
+    pub fn robot_object_gap(
+        &self,
+        robot: &Se2<Global, Robot>,
+        object: &Se2<Global, Object>,
+    ) -> f64 {
+        exp_core::parry2d::query::distance(
+            robot.isometry(),
+            self.robot.shape.as_ref(),
+            object.isometry(),
+            self.object.shape.as_ref(),
+        )
+        .unwrap_or(0.0)
     }
 
     /// The largest distance from the object's origin to its footprint, metres.
@@ -1166,6 +1197,18 @@ impl ExpRrtPlanner {
             {
                 if hits(&self.object, sp.pose.isometry(), None) {
                     return PushVerdict::SigmaPointCollides(k + 1);
+                }
+            }
+            if self.config.sigma_surface {
+                // The 20 more points of the same ellipsoid (the first 6 are the sigma
+                // points just checked).
+                for (k, pose) in expected.surface_points(self.config.sigma)[6..]
+                    .iter()
+                    .enumerate()
+                {
+                    if hits(&self.object, pose.isometry(), None) {
+                        return PushVerdict::SurfacePointCollides(k + 6);
+                    }
                 }
             }
         }

@@ -22,6 +22,9 @@ pub struct VerifyConfig {
     pub sigma: SigmaParams,
     /// Check the sigma points (else the mean only).
     pub check_sigma_points: bool,
+    /// With `check_sigma_points`, also the 20 more points of their ellipsoid (see
+    /// [`ExpRrtConfig::sigma_surface`]).
+    pub sigma_surface: bool,
     /// Added to each step's expected distribution before its sigma points are checked
     /// (see [`ExpRrtConfig::outcome_floor_std`]).
     pub outcome_floor_std: [f64; 3],
@@ -44,6 +47,7 @@ impl From<&ExpRrtConfig> for VerifyConfig {
             step_m: c.collision_step_m,
             sigma: c.sigma,
             check_sigma_points: c.check_sigma_points,
+            sigma_surface: c.sigma_surface,
             outcome_floor_std: c.outcome_floor_std,
             object_clearance_m: c.transit.object_clearance_m,
             obstacle_clearance_m: c.transit.obstacle_clearance_m,
@@ -86,6 +90,15 @@ pub enum Violation {
         /// Step index.
         step: usize,
         /// Sigma point index (0 is the mean).
+        point: usize,
+    },
+    /// The object at a point of the sigma points' ellipsoid between them collides (with
+    /// [`VerifyConfig::sigma_surface`]).
+    #[error("step {step}: the object at point {point} of the sigma ellipsoid collides")]
+    SurfacePoint {
+        /// Step index.
+        step: usize,
+        /// Index in [`exp_core::PoseGaussian::surface_points`] (6-25).
         point: usize,
     },
     /// A footprint collides along the push.
@@ -226,12 +239,24 @@ pub fn check_step(
     let robot = library.robot_footprint.shape();
     let r_object = library.object_footprint.bounding_radius();
     let r_robot = library.robot_footprint.bounding_radius();
-    let points = crate::planner::outcome_floored(&step.expected, &config.outcome_floor_std)
-        .sigma_points(config.sigma);
+    let expected = crate::planner::outcome_floored(&step.expected, &config.outcome_floor_std);
+    let points = expected.sigma_points(config.sigma);
     let n_points = if config.check_sigma_points { 7 } else { 1 };
     for (i, sp) in points.iter().take(n_points).enumerate() {
         if map.collides_shape(&object, sp.pose.isometry()) {
             out.push(Violation::SigmaPoint { step: k, point: i });
+        }
+    }
+    if config.check_sigma_points && config.sigma_surface {
+        for (i, pose) in expected
+            .surface_points(config.sigma)
+            .iter()
+            .enumerate()
+            .skip(6)
+        {
+            if map.collides_shape(&object, pose.isometry()) {
+                out.push(Violation::SurfacePoint { step: k, point: i });
+            }
         }
     }
     if let Some(sample) = first_collision(map, &object, r_object, &step.object_path, config.step_m)

@@ -161,6 +161,46 @@ proptest! {
     }
 }
 
+proptest! {
+    /// The surface points lie on the sigma points' ellipsoid, begin with the sigma points,
+    /// and leave no direction of it (whitened) more than 28 degrees from one of them.
+    #[test]
+    fn surface_points_cover_the_sigma_ellipsoid(
+        c in centre(),
+        p in covariance(0.3),
+        kappa in prop_oneof![Just(0.0), Just(6.0), 0.0..6.0f64],
+        w in (-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64),
+    ) {
+        // A degenerate covariance has no ellipsoid to whiten (its points sit at the mean).
+        prop_assume!(p.symmetric_eigenvalues().min() > 1e-12);
+        let mean = Se2::<Stationary, Object>::new(c.x, c.y, c.z).unwrap();
+        let g = PoseGaussian::new(mean, p).unwrap();
+        let params = SigmaParams { kappa };
+        let surface = g.surface_points(params);
+        let sigma = g.sigma_points(params);
+        for (s, sp) in surface.iter().zip(&sigma[1..]) {
+            prop_assert!(s.distance(&sp.pose) < 1e-12 && s.angle_to(&sp.pose) < 1e-12);
+        }
+        let r = (3.0 + kappa).sqrt();
+        for s in &surface {
+            prop_assert!((g.mahalanobis(s) - r).abs() < 1e-6, "{}", g.mahalanobis(s));
+        }
+        // Whitened directions: L^-1 (point - mean) / r, with L the symmetric square root.
+        let eig = exp_core::na::SymmetricEigen::new(p);
+        let inv_sqrt = eig.eigenvectors
+            * Matrix3::from_diagonal(&eig.eigenvalues.map(|l| 1.0 / l.sqrt()))
+            * eig.eigenvectors.transpose();
+        let u = Vector3::new(w.0, w.1, w.2);
+        prop_assume!(u.norm() > 1e-3);
+        let u = u.normalize();
+        let nearest = surface
+            .iter()
+            .map(|s| (inv_sqrt * pose_difference(&s.to_vector(), &c) / r).dot(&u))
+            .fold(f64::NEG_INFINITY, f64::max);
+        prop_assert!(nearest.acos().to_degrees() < 28.0, "{} degrees", nearest.acos().to_degrees());
+    }
+}
+
 #[test]
 fn degenerate_covariance_is_handled() {
     let mean = Se2::<Stationary, Object>::new(1.0, 0.0, 0.0).unwrap();

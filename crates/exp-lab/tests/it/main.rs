@@ -320,6 +320,78 @@ fn the_robot_drives_transit_segments_straight_when_it_turns_first() {
     );
 }
 
+/// A robot standing beside the object (too close to turn on the spot) leaves along its
+/// first segment without turning, turns where its disc is clear, and keeps to the segment:
+/// it neither touches the object nor swings off the way as it does turning while it drives.
+#[test]
+fn a_robot_beside_the_object_leaves_straight_and_turns_once_clear() {
+    use exp_behave::control::{DriveConfig, follow_path_guarded, follow_path_leaving};
+    use exp_core::{Robot, World as _};
+    let spec = exp_sim::ObjectSpec::builtin("tray-cart").unwrap();
+    let sim = exp_sim::SimConfig::default();
+    let (r_object, r_robot) = (
+        spec.footprint().bounding_radius(),
+        sim.robot.footprint.bounding_radius(),
+    );
+    let object = Se2::<Global, Object>::new(5.0, 5.0, 0.0).unwrap();
+    // Behind the cart's short side, 3 cm from it, facing it; the way out runs back and
+    // off to the side, 3.7 m, turning through 1 rad.
+    let a = Se2::<Global, Robot>::new(5.0 - 0.45 - 0.25 - 0.03, 5.0, 0.0).unwrap();
+    let b = Se2::<Global, Robot>::new(a.x() - 1.2, a.y() + 3.5, 1.0).unwrap();
+    let clear = |p: &Se2<Global, Robot>| {
+        (p.position() - object.position()).norm() > r_object + r_robot + 0.05
+    };
+    assert!(!clear(&a));
+    // Some(fits): leaving, the footprint fitting everywhere or nowhere; None: the old way.
+    let run = |leave: Option<bool>| {
+        let mut world = exp_sim::SimWorld::new(&spec, None, sim.clone(), 3).unwrap();
+        world.set_object_pose(&object).unwrap();
+        world.set_robot_pose(&a).unwrap();
+        let mut worst = 0.0_f64;
+        let mut observer = |obs: &exp_core::Observation, _: &exp_core::Action| {
+            let (p, pa, pb) = (obs.robot.position(), a.position(), b.position());
+            let ab = pb - pa;
+            let t = ((p - pa).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
+            worst = worst.max((p - (pa + ab * t)).norm());
+        };
+        let drive = DriveConfig::default();
+        let followed = if let Some(fit) = leave {
+            let fits = |_: &Se2<Global, Robot>| fit;
+            follow_path_leaving(
+                &mut world,
+                &[a, b],
+                &drive,
+                clear,
+                fits,
+                &mut observer,
+                |_| false,
+            )
+        } else {
+            // The old way: turning while it drives the first segment.
+            let away = DriveConfig {
+                turn_in_place_rad: std::f64::consts::PI,
+                ..drive
+            };
+            follow_path_guarded(&mut world, &[a, b], &away, &mut observer, |_| false)
+        }
+        .unwrap();
+        assert_eq!(followed, exp_behave::control::Followed::Reached);
+        let moved = world.observe().object.distance(&object);
+        (worst, moved)
+    };
+    let (worst, moved) = run(Some(true));
+    assert!(worst < 0.01, "{worst} m off the segment");
+    assert!(moved < 1e-6, "the object moved {moved} m");
+    // Where leaving straight would not fit, it leaves the old way, turning as it drives
+    // (and here its corner brushes the cart: 1.8 mm).
+    let (swing, brushed) = run(None);
+    assert_eq!(run(Some(false)), (swing, brushed));
+    assert!(
+        swing > 0.015 && swing > 3.0 * worst,
+        "turning while driving: {swing} m off, leaving {worst} m"
+    );
+}
+
 /// The benchmark's problems and worlds are keyed by the object's and the map's names: a run
 /// over fewer objects and maps gives each of its trials the problem, world and result it
 /// has in the full run.

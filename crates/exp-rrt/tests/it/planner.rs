@@ -20,12 +20,19 @@ fn pose<B>(x: f64, y: f64, t: f64) -> Se2<Global, B> {
 fn plans_on_a_small_map_and_every_step_rechecks_clean() {
     let map = small_map();
     let lib = library();
-    let config = ExpRrtConfig::default();
-    let planner = ExpRrtPlanner::new(&lib, &map, config).unwrap();
     let start: Se2<Global, Object> = pose(1.5, 1.5, 0.0);
     let goal: Se2<Global, Object> = pose(6.5, 1.5, PI / 2.0);
     let robot: Se2<Global, Robot> = pose(0.5, 0.5, 0.0);
-    for seed in 0..4 {
+    // The paper's 7 sigma points, and the 20 more of their ellipsoid (re-checked as well).
+    let surface = ExpRrtConfig {
+        sigma_surface: true,
+        ..ExpRrtConfig::default()
+    };
+    for (config, seed) in [ExpRrtConfig::default(), surface]
+        .into_iter()
+        .flat_map(|c| (0..4).map(move |seed| (c, seed)))
+    {
+        let planner = ExpRrtPlanner::new(&lib, &map, config).unwrap();
         let plan = planner
             .plan(start, Some(robot), goal, &mut rng_from_seed(seed))
             .unwrap();
@@ -555,7 +562,7 @@ fn a_square_robot_whose_disc_overlaps_a_corner_escapes_straight() {
 }
 
 /// `explain_push` names the first failing check: re-derived with the map's own test, the
-/// outcome's mean or sigma point it names collides, and no earlier one does.
+/// outcome's mean, sigma point or surface point it names collides, and no earlier one does.
 #[test]
 fn explain_push_names_the_failing_check() {
     use exp_rrt::PushVerdict;
@@ -579,7 +586,17 @@ fn explain_push_names_the_failing_check() {
         planner.explain_push(0, &backed),
         Some(PushVerdict::RobotSweepCollides(_))
     ));
-    let mut seen_fail = 0;
+    // With the paper's 7 sigma points, then with the 20 more points of their ellipsoid.
+    let surface = ExpRrtPlanner::new(
+        &lib,
+        &map,
+        ExpRrtConfig {
+            sigma_surface: true,
+            ..ExpRrtConfig::default()
+        },
+    )
+    .unwrap();
+    let (mut seen_fail, mut seen_surface) = (0, 0);
     for id in planner.usable_experiences() {
         for k in 0..40 {
             let p = pose(
@@ -588,12 +605,14 @@ fn explain_push_names_the_failing_check() {
                 0.4 * f64::from(k),
             );
             let verdict = planner.explain_push(id, &p).unwrap();
+            let with_surface = surface.explain_push(id, &p).unwrap();
             // Re-derived independently with the map's own test: the outcome placed at the
-            // start, its mean and sigma points.
+            // start, its mean, sigma points and the rest of their ellipsoid.
             let e = lib.experiences.iter().find(|e| e.id == id).unwrap();
             let g_s: Se2<Global, exp_core::Stationary> = p.retag();
             let outcome = e.outcome_gaussian().transformed(&g_s);
             let sigma = outcome.sigma_points(exp_core::SigmaParams::default());
+            let points = outcome.surface_points(exp_core::SigmaParams::default());
             let hits = |q: &Se2<Global, Object>| map.collides(&lib.object_footprint, q);
             match verdict {
                 PushVerdict::MeanCollides => assert!(hits(&outcome.mean())),
@@ -606,9 +625,37 @@ fn explain_push_names_the_failing_check() {
                     "experience {id} at {p:?}: {verdict:?} with an outcome in collision"
                 ),
             }
+            // The surface check runs after the sigma points and changes nothing else.
+            match with_surface {
+                PushVerdict::SurfacePointCollides(k) => {
+                    assert!(
+                        matches!(
+                            verdict,
+                            PushVerdict::Free
+                                | PushVerdict::ObjectSweepCollides(_)
+                                | PushVerdict::RobotSweepCollides(_)
+                        ),
+                        "{verdict:?}"
+                    );
+                    assert!((6..26).contains(&k));
+                    assert!(points[6..k].iter().all(|q| !hits(q)));
+                    assert!(hits(&points[k]), "{id} {p:?} surface point {k}");
+                    seen_surface += 1;
+                }
+                other => {
+                    assert_eq!(other, verdict);
+                    if !matches!(
+                        other,
+                        PushVerdict::MeanCollides | PushVerdict::SigmaPointCollides(_)
+                    ) {
+                        assert!(points.iter().all(|q| !hits(q)), "{id} {p:?}: {other:?}");
+                    }
+                }
+            }
             seen_fail += usize::from(verdict != PushVerdict::Free);
         }
     }
+    assert!(seen_surface > 0);
     assert!(seen_fail > 0);
     assert_eq!(planner.object_penetration(&pose(1.5, 3.0, 0.0)), 0.0);
     assert!(planner.object_penetration(&pose(4.0, 1.0, 0.0)) > 0.1);
