@@ -225,14 +225,15 @@ pub fn follow_path_guarded<W: World, O: Observer + ?Sized>(
 
 /// How finely [`follow_path_leaving`] searches the first segment for where the robot may
 /// turn, metres.
-pub const LEAVE_STEP_M: f64 = 0.02;
+pub const LEAVE_STEP_M: f64 = 0.01;
 
 /// [`follow_path_guarded`] for a robot that may not turn on the spot where it stands: its
 /// corners, turning, sweep out to its bounding disc, and `clear` says where that disc is
 /// clear of the object beside it. The robot leaves along the first segment without
 /// turning (it is holonomic) to the first point of it (every [`LEAVE_STEP_M`]) that is
-/// `clear`, turns there on the spot and goes on as `cfg` says. Where no point of the first
-/// segment short of its end is clear, or `fits` (the footprint keeps clear of the object)
+/// `clear` (plus `cfg.waypoint_tol_m`, within which it passes a waypoint), turns there on
+/// the spot and goes on as `cfg` says. Where no point of the first
+/// segment is clear, or `fits` (the footprint keeps clear of the object)
 /// fails for a pose on the way out at the start's heading, it turns as it drives the whole
 /// first segment instead: turning as it drives a short way, it would turn almost on the
 /// spot, and sweep its corners into the object. `path[0]` is where the robot stands.
@@ -265,9 +266,12 @@ pub fn follow_path_leaving<W: World, O: Observer + ?Sized>(
         let p = a.position() + (b.position() - a.position()) * (k as f64 / steps as f64);
         Se2::<Global, Robot>::new_unchecked(p.x, p.y, theta)
     };
-    // The first clear point short of the end, and every pose before it fitting.
-    let out = (1..steps)
+    // The first clear point (the segment's end included), plus the tolerance the robot
+    // passes it within, and every pose up to there fitting.
+    let past = (cfg.waypoint_tol_m.max(0.0) / LEAVE_STEP_M).ceil() as usize;
+    let out = (1..=steps)
         .find(|&k| clear(&along(k, a.theta())))
+        .map(|k| (k + past).min(steps))
         .filter(|&k_out| (1..=k_out).all(|k| fits(&along(k, a.theta()))))
         .map(|k| along(k, a.theta()));
     let Some(out) = out else {

@@ -845,7 +845,8 @@ fn push_once<W: World, O: Observer + ?Sized>(
             beyond = if off { beyond + 1 } else { 0 };
             cfg.monitor && beyond >= 3
         };
-        let followed = follow_leg(world, leg, drive, planner, i > 0, &now, observer, moved);
+        let planners = (planner, bare);
+        let followed = follow_leg(world, leg, drive, planners, i > 0, &now, observer, moved);
         let followed = followed.map_err(Error::world)?;
         tracing::debug!(
             leg = i,
@@ -1084,21 +1085,23 @@ impl<'p> PushGuard<'p> {
 }
 
 /// The gap the robot's footprint keeps from the object's when it leaves a push start
-/// without turning, metres (or the gap it starts with, if less; see
-/// [`follow_path_leaving`]).
+/// without turning, metres (or the gap it starts with, if less), at poses
+/// [`crate::control::LEAVE_STEP_M`] apart (see [`follow_path_leaving`]).
 const LEAVE_GAP_M: f64 = 0.01;
 
 /// Follows one transit leg, from where the robot stood at `now`: turning on the spot as
-/// `drive` says for a later leg or a robot whose disc is clear of the object, else (just
-/// after a push where backing off stopped short of the furniture behind) leaving without
-/// turning first where its footprint keeps [`LEAVE_GAP_M`] from the object
-/// ([`follow_path_leaving`]).
+/// `drive` says for a later leg or a robot whose disc is clear of the object (as the
+/// transit's planner, the first of `planners`, sees it), else (just after a push where
+/// backing off stopped short of the furniture behind) leaving without turning first
+/// where its footprint keeps [`LEAVE_GAP_M`] from the real object (the second of
+/// `planners`, with the bare footprint; a padded planner's grown one overlaps a robot that
+/// has just pushed) ([`follow_path_leaving`]).
 #[allow(clippy::too_many_arguments)]
 fn follow_leg<W: World, O: Observer + ?Sized>(
     world: &mut W,
     leg: &[Se2<Global, Robot>],
     drive: &DriveConfig,
-    planner: &ExpRrtPlanner,
+    (planner, bare): (&ExpRrtPlanner, &ExpRrtPlanner),
     later_leg: bool,
     now: &exp_core::Observation,
     observer: &mut O,
@@ -1109,11 +1112,9 @@ fn follow_leg<W: World, O: Observer + ?Sized>(
         return follow_path_guarded(world, leg, drive, observer, moved);
     }
     let clear = |r: &Se2<Global, Robot>| planner.robot_clear_of_object(r, object);
-    let gap = leg
-        .first()
-        .map_or(0.0, |r| planner.robot_object_gap(r, object))
-        .min(LEAVE_GAP_M);
-    let fits = |r: &Se2<Global, Robot>| planner.robot_object_gap(r, object) >= gap;
+    let gap = bare.robot_object_gap(&now.robot, object).min(LEAVE_GAP_M);
+    // Touching (or nearly) at the start, a slide would scrape along the object.
+    let fits = |r: &Se2<Global, Robot>| gap > 1e-3 && bare.robot_object_gap(r, object) >= gap;
     follow_path_leaving(world, leg, drive, clear, fits, observer, moved)
 }
 
@@ -2074,5 +2075,65 @@ mod tests {
             ..cfg
         };
         assert_eq!(backoff_distance(&open, &here, &off), 0.0);
+    }
+
+    /// A robot beside the object leaves without turning where its footprint keeps its gap
+    /// to the real object, measured with the bare planner even when a padded one (whose
+    /// grown object it overlaps) made the plan, and turns as it drives where a slide would
+    /// close in on the object.
+    #[test]
+    fn leaving_measures_the_gap_against_the_real_object() {
+        use exp_rrt::synthetic::{KinematicSpec, kinematic_library};
+        let lib = kinematic_library(&KinematicSpec::default());
+        let map = exp_core::Map::from_toml_str(
+            "name = \"t\"\n[bounds]\nmin = [0.0, 0.0]\nmax = [8.0, 6.0]\n",
+        )
+        .unwrap();
+        let config = exp_rrt::ExpRrtConfig::default();
+        let bare = ExpRrtPlanner::new(&lib, &map, config).unwrap();
+        let mut grown = lib.clone();
+        grown.object_footprint = lib.object_footprint.inflated(0.15);
+        let padded = ExpRrtPlanner::new(&grown, &map, config).unwrap();
+        // The 0.66 m square at (4, 3); the 0.25 m disc robot 3 cm left of it.
+        let object = pose(4.0, 3.0, 0.0);
+        let robot = Se2::<Global, Robot>::new_unchecked(4.0 - 0.33 - 0.25 - 0.03, 3.0, 0.0);
+        assert!(!padded.robot_clear_of_object(&robot, &object));
+        assert!(padded.robot_object_gap(&robot, &object) == 0.0);
+        // Whether the robot turned before its disc was clear of the (padded) object.
+        let leave = |to: Se2<Global, Robot>| {
+            let mut world = Sliding {
+                t: 0.0,
+                robot,
+                object,
+                cmd: Action::stop(),
+                velocity: [0.0; 2],
+                until_secs: 0.0,
+            };
+            let now = world.observe();
+            let mut turned_close = false;
+            let mut observer = |o: &exp_core::Observation, _: &Action| {
+                turned_close |= !padded.robot_clear_of_object(&o.robot, &object)
+                    && o.robot.angle_to(&robot) > 1e-9;
+            };
+            let drive = DriveConfig::default();
+            let followed = follow_leg(
+                &mut world,
+                &[robot, to],
+                &drive,
+                (&padded, &bare),
+                false,
+                &now,
+                &mut observer,
+                |_| false,
+            )
+            .unwrap();
+            assert_eq!(followed, Followed::Reached);
+            assert!(world.robot.distance(&to) < 0.02, "{:?}", world.robot);
+            turned_close
+        };
+        // Back and up, away from the object: out without turning.
+        assert!(!leave(Se2::new_unchecked(2.5, 4.5, 1.0)));
+        // Up and past the object's corner: a slide there would close to under 1 cm.
+        assert!(leave(Se2::new_unchecked(4.3, 4.6, 1.0)));
     }
 }

@@ -213,8 +213,9 @@ impl<A, B> PoseGaussian<A, B> {
     /// square root of the covariance.
     ///
     /// The sigma points reproduce the Gaussian's moments, but as a test of where the
-    /// outcome may end they see only 6 directions: a pose 3 sigma out in x and heading at
-    /// once, as far out as the sigma points, lies between them. A collision check at these
+    /// outcome may end they see only 6 directions: a pose as far out as they are (squared
+    /// Mahalanobis distance `3 + kappa`) but in x and heading at once (with `kappa = 6`,
+    /// 2.1 sigma in each) lies between them. A collision check at these
     /// 26 leaves no direction more than 28 degrees (in the whitened space) from a checked
     /// one, against 55 degrees for the sigma points.
     #[must_use]

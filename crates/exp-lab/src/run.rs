@@ -76,11 +76,13 @@ pub struct RunOptions {
     /// guard: 77.9% success and 15 collisions (the robot's 1) against 77.1% and 19 (3);
     /// `--variants no-guard` turns off both.
     /// And the outcome checked at 20 more points of the sigma points' ellipsoid, between
-    /// them (`sigma_surface`): the 7 sigma points see a push's outcome 3 standard
-    /// deviations out along 6 directions only, and a cart that ends 3 sigma out in position
-    /// and heading at once, as likely as a sigma point, was never checked. Measured side by
-    /// side on the 240 pairs, both seeds (480 runs): collisions 20 -> 12, runs with one
-    /// 16 -> 11, success 374 -> 381 runs, guarded stops 159 -> 94.
+    /// them (`sigma_surface`; the escape planner checks them too, at its own spread): the
+    /// 7 sigma points see a push's outcome 3 standard deviations out along 6 directions
+    /// only, and a cart that ends as far out in position and heading at once (2.1 sigma in
+    /// each), as likely as a sigma point, was never checked. Measured side by side on the
+    /// 240 pairs of the present draw (401fc13's), seeds 1 and 2 (480 runs; see
+    /// docs/results.md): collisions 20 -> 12, runs with one 16 -> 11, success 374 -> 381
+    /// runs, guarded stops 159 -> 94.
     /// `--variants seven-sigma` measures it off.
     pub planner: ExpRrtConfig,
     /// Execution and monitoring.

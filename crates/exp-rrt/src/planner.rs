@@ -10,7 +10,8 @@
 //! obstacles and bounds:
 //!
 //! - the object's footprint at the 7 sigma points of the projected final-pose distribution
-//!   ([`PoseGaussian::sigma_points`]);
+//!   ([`PoseGaussian::sigma_points`]), and with [`ExpRrtConfig::sigma_surface`] at 20 more
+//!   points of their ellipsoid ([`PoseGaussian::surface_points`]);
 //! - the object's and the robot's footprints along the whole recorded trajectory, at poses
 //!   subdivided so that no point of a footprint moves more than
 //!   [`ExpRrtConfig::collision_step_m`] (5 cm) between two checked poses: every obstacle at
@@ -170,10 +171,11 @@ pub struct ExpRrtConfig {
     /// With `check_sigma_points`, also check the object at 20 more points of the ellipsoid
     /// the sigma points lie on ([`exp_core::PoseGaussian::surface_points`]: the edge and
     /// corner directions between the sigma points; default `false`, the paper's 7). The
-    /// sigma points see the outcome 3 sigma out along 6 directions only, so that a push
-    /// ending 3 sigma out in position and heading at once (a cart turned as it drifts
-    /// toward a wall) passes unchecked; with these, no direction of the ellipsoid is more
-    /// than 28 degrees (whitened) from a checked one. They cost a footprint test each, only
+    /// sigma points see the outcome at their distance along 6 directions only, so that a
+    /// push ending as far out but in position and heading at once (at `kappa = 6`, 2.1
+    /// sigma in each: a cart turned as it drifts toward a wall) passes unchecked; with
+    /// these, no direction of the ellipsoid is more than 28 degrees (whitened) from a
+    /// checked one. They cost a footprint test each, only
     /// where the broad phase finds furniture near.
     pub sigma_surface: bool,
     /// Largest motion of any footprint point between two checked poses of a swept
@@ -737,7 +739,8 @@ impl ExpRrtPlanner {
     }
 
     /// The distance between the robot's footprint at `robot` and the object's at
-    /// `object`, metres (0 when they touch or overlap).
+    /// `object`, metres (0 when they touch or overlap, or if parry2d cannot compute it for
+    /// the two shapes).
     #[must_use]
     pub fn robot_object_gap(
         &self,
