@@ -280,6 +280,14 @@ fn an_object_hemmed_in_a_narrow_passage_is_moved_on_by_escape_pushes() {
 /// first, it stays within a centimetre of the segment; turning while it drives, its
 /// velocity swings several centimetres off it, more than the transit's 3 cm clearance
 /// from the furniture.
+/// How far the robot at `p` is from the segment between `a` and `b`, metres.
+fn off_segment<R>(p: &Se2<Global, R>, a: &Se2<Global, R>, b: &Se2<Global, R>) -> f64 {
+    let (p, pa, pb) = (p.position(), a.position(), b.position());
+    let ab = pb - pa;
+    let t = ((p - pa).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
+    (p - (pa + ab * t)).norm()
+}
+
 #[test]
 fn the_robot_drives_transit_segments_straight_when_it_turns_first() {
     use exp_behave::control::{DriveConfig, follow_path};
@@ -296,10 +304,7 @@ fn the_robot_drives_transit_segments_straight_when_it_turns_first() {
         world.set_robot_pose(&a).unwrap();
         let mut worst = 0.0_f64;
         let mut observer = |obs: &exp_core::Observation, _: &exp_core::Action| {
-            let (p, pa, pb) = (obs.robot.position(), a.position(), b.position());
-            let ab = pb - pa;
-            let t = ((p - pa).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
-            worst = worst.max((p - (pa + ab * t)).norm());
+            worst = worst.max(off_segment(&obs.robot, &a, &b));
         };
         assert!(follow_path(&mut world, &[a, b], cfg, &mut observer).unwrap());
         worst
@@ -349,10 +354,7 @@ fn a_robot_beside_the_object_leaves_straight_and_turns_once_clear() {
         world.set_robot_pose(&a).unwrap();
         let mut worst = 0.0_f64;
         let mut observer = |obs: &exp_core::Observation, _: &exp_core::Action| {
-            let (p, pa, pb) = (obs.robot.position(), a.position(), b.position());
-            let ab = pb - pa;
-            let t = ((p - pa).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
-            worst = worst.max((p - (pa + ab * t)).norm());
+            worst = worst.max(off_segment(&obs.robot, &a, &b));
         };
         let drive = DriveConfig::default();
         let followed = if let Some(fit) = leave {
