@@ -232,11 +232,11 @@ pub const LEAVE_STEP_M: f64 = 0.01;
 /// clear of the object beside it. The robot leaves along the first segment without
 /// turning (it is holonomic) to the first point of it (every [`LEAVE_STEP_M`]) that is
 /// `clear` (plus `cfg.waypoint_tol_m`, within which it passes a waypoint), turns there on
-/// the spot and goes on as `cfg` says. Where no point of the first
-/// segment is clear, or `fits` (the footprint keeps clear of the object)
-/// fails for a pose on the way out at the start's heading, it turns as it drives the whole
-/// first segment instead: turning as it drives a short way, it would turn almost on the
-/// spot, and sweep its corners into the object. `path[0]` is where the robot stands.
+/// the spot and goes on as `cfg` says. Where no point of the first segment is clear, or
+/// `fits` (the footprint keeps clear of the object) fails for a pose on the way out at the
+/// start's heading, it turns as it drives the whole first segment instead: turning as it
+/// drives a short way, it would turn almost on the spot, and sweep its corners into the
+/// object. `path[0]` is where the robot stands.
 ///
 /// Turning while it drives, the robot swings off the straight segment a planner checked
 /// (see [`DriveConfig::turn_in_place_rad`]), the more the longer the segment: measured in
@@ -262,18 +262,19 @@ pub fn follow_path_leaving<W: World, O: Observer + ?Sized>(
     };
     let (a, b) = (path[0], path[1]);
     let steps = (a.distance(&b) / LEAVE_STEP_M).ceil().max(1.0) as usize;
-    let along = |k: usize, theta: f64| {
+    // The pose `k` steps along the first segment, at the start's heading.
+    let along = |k: usize| {
         let p = a.position() + (b.position() - a.position()) * (k as f64 / steps as f64);
-        Se2::<Global, Robot>::new_unchecked(p.x, p.y, theta)
+        Se2::<Global, Robot>::new_unchecked(p.x, p.y, a.theta())
     };
     // The first clear point (the segment's end included), plus the tolerance the robot
     // passes it within, and every pose up to there fitting.
     let past = (cfg.waypoint_tol_m.max(0.0) / LEAVE_STEP_M).ceil() as usize;
     let out = (1..=steps)
-        .find(|&k| clear(&along(k, a.theta())))
+        .find(|&k| clear(&along(k)))
         .map(|k| (k + past).min(steps))
-        .filter(|&k_out| (1..=k_out).all(|k| fits(&along(k, a.theta()))))
-        .map(|k| along(k, a.theta()));
+        .filter(|&k_out| (1..=k_out).all(|k| fits(&along(k))))
+        .map(along);
     let Some(out) = out else {
         // Turn along the whole first segment.
         return match follow_path_guarded(world, &path[..2], &away, observer, &mut stop)? {

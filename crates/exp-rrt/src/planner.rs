@@ -1194,23 +1194,30 @@ impl ExpRrtPlanner {
                 &prim.outcome.transformed(g_s),
                 &self.config.outcome_floor_std,
             );
-            for (k, sp) in expected.sigma_points(self.config.sigma)[1..]
-                .iter()
-                .enumerate()
-            {
-                if hits(&self.object, sp.pose.isometry(), None) {
-                    return PushVerdict::SigmaPointCollides(k + 1);
-                }
-            }
+            // The sigma points, then (with `sigma_surface`) the 20 more points of their
+            // ellipsoid: `surface_points` begins with the 6 sigma points, in their order,
+            // so one square root of the covariance serves both.
             if self.config.sigma_surface {
-                // The 20 more points of the same ellipsoid (the first 6 are the sigma
-                // points just checked).
-                for (k, pose) in expected.surface_points(self.config.sigma)[6..]
+                for (k, pose) in expected
+                    .surface_points(self.config.sigma)
                     .iter()
                     .enumerate()
                 {
                     if hits(&self.object, pose.isometry(), None) {
-                        return PushVerdict::SurfacePointCollides(k + 6);
+                        return if k < 6 {
+                            PushVerdict::SigmaPointCollides(k + 1)
+                        } else {
+                            PushVerdict::SurfacePointCollides(k)
+                        };
+                    }
+                }
+            } else {
+                for (k, sp) in expected.sigma_points(self.config.sigma)[1..]
+                    .iter()
+                    .enumerate()
+                {
+                    if hits(&self.object, sp.pose.isometry(), None) {
+                        return PushVerdict::SigmaPointCollides(k + 1);
                     }
                 }
             }
