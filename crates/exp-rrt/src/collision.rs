@@ -21,6 +21,8 @@ use exp_core::parry2d::bounding_volume::{Aabb, BoundingVolume};
 use exp_core::parry2d::shape::{Capsule, Segment, Shape, SharedShape};
 use exp_core::{Footprint, Map, shapes_intersect};
 
+use crate::convex::ConvexParts;
+
 /// Broad-phase cell size, metres: about the size of the footprints queried.
 const CELL_M: f64 = 0.5;
 /// Clearance field cell size, metres (coarser on maps so large that the grid would hold
@@ -80,6 +82,8 @@ struct ObstacleShape {
     iso: Isometry2<f64>,
     shape: SharedShape,
     aabb: Aabb,
+    /// The shape's parts for the closed-form tests, if it has them.
+    parts: Option<ConvexParts>,
 }
 
 /// A map prepared for fast collision queries. Immutable and `Sync`: one checker serves
@@ -113,6 +117,7 @@ impl MapChecker {
             .into_iter()
             .map(|(iso, shape)| ObstacleShape {
                 aabb: shape.compute_aabb(&iso),
+                parts: ConvexParts::of(shape.as_ref(), &iso),
                 iso,
                 shape,
             })
@@ -212,8 +217,14 @@ impl MapChecker {
         if self.field.lower_bound(t.x, t.y) > r + FIELD_MARGIN_M {
             return false;
         }
+        // The shape's placed parts, made at the first obstacle near enough to test.
+        let mut parts: Option<Option<ConvexParts>> = None;
         self.any_overlapping(&disc, |o| {
-            shapes_intersect(iso, placed.shape.as_ref(), &o.iso, o.shape.as_ref())
+            let mine = parts.get_or_insert_with(|| ConvexParts::of(placed.shape.as_ref(), iso));
+            match (mine, &o.parts) {
+                (Some(p), Some(q)) => p.touches(q),
+                _ => shapes_intersect(iso, placed.shape.as_ref(), &o.iso, o.shape.as_ref()),
+            }
         })
     }
 
@@ -333,8 +344,9 @@ impl MapChecker {
         }
         let capsule = Capsule::new(*a, *b, radius);
         let id = Isometry2::identity();
-        self.any_overlapping(&aabb, |o| {
-            shapes_intersect(&id, &capsule as &dyn Shape, &o.iso, o.shape.as_ref())
+        self.any_overlapping(&aabb, |o| match &o.parts {
+            Some(q) => q.capsule_touches(a, b, radius),
+            None => shapes_intersect(&id, &capsule as &dyn Shape, &o.iso, o.shape.as_ref()),
         })
     }
 }

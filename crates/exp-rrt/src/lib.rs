@@ -66,6 +66,7 @@
 //! `crates/exp-rrt/BENCHMARKS.md`.
 
 pub mod collision;
+pub mod convex;
 mod error;
 pub mod guide;
 pub mod index;

@@ -61,6 +61,7 @@ use rand::RngExt as _;
 use rand_distr::StandardNormal;
 
 use crate::collision::{MapChecker, segment_signed_depth};
+use crate::convex::ConvexParts;
 use crate::guide::{Frontier, GuideConfig, GuideField};
 use crate::rrt::{
     Extender, IterationLimit, LinearScan, NodeLimit, NodeRef, Rrt, StateSampler, StateValidity,
@@ -203,6 +204,8 @@ pub struct DiscSpace<'a> {
     /// The radius checked against the map: `radius` plus the obstacle clearance.
     map_radius: f64,
     object: Option<ObjectObstacle<'a>>,
+    /// The object's parts where it stands, for the closed-form capsule test.
+    object_parts: Option<ConvexParts>,
 }
 
 impl<'a> DiscSpace<'a> {
@@ -213,6 +216,9 @@ impl<'a> DiscSpace<'a> {
             checker,
             radius,
             map_radius: radius,
+            object_parts: object
+                .as_ref()
+                .and_then(|o| ConvexParts::of(o.shape.as_ref(), &o.iso)),
             object,
         }
     }
@@ -314,8 +320,12 @@ impl<'a> DiscSpace<'a> {
         allowed: f64,
     ) -> bool {
         let touches = |extra: f64| {
-            let capsule = Capsule::new(*a, *b, self.radius + extra);
-            shapes_intersect(&Isometry2::identity(), &capsule, &o.iso, o.shape.as_ref())
+            if let Some(parts) = &self.object_parts {
+                parts.capsule_touches(a, b, self.radius + extra)
+            } else {
+                let capsule = Capsule::new(*a, *b, self.radius + extra);
+                shapes_intersect(&Isometry2::identity(), &capsule, &o.iso, o.shape.as_ref())
+            }
         };
         if allowed < 0.0 {
             // A clearance to keep: one intersection test of the disc grown by it (GJK

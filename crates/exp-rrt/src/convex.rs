@@ -1,0 +1,392 @@
+//! Exact intersection tests between convex parts placed in the plane (discs and convex
+//! polygons) and against a disc swept along a segment (a capsule), in closed form.
+//!
+//! parry2d answers these with GJK, an iterative method built for any pair of support maps.
+//! The planner asks them millions of times of the same few kinds of shapes (the map's boxes,
+//! discs and polygons, the footprints' convex parts), so [`ConvexParts`] holds a shape as
+//! its parts in world coordinates and answers by the separating-axis theorem (polygon
+//! against polygon), by the distance from a point to a polygon (disc against polygon) and
+//! by segment distances (capsule against either). As everywhere in [`crate::collision`],
+//! touching counts as intersecting. A property test compares every answer with parry2d's
+//! away from exact contact, where the two round differently.
+//!
+//! A shape that is not made of these parts (or of more than [`MAX_PARTS`] parts and
+//! [`MAX_POINTS`] vertices) has no [`ConvexParts`]: the callers fall back to parry2d.
+
+use exp_core::na::{Isometry2, Point2, Vector2};
+use exp_core::parry2d::shape::Shape;
+
+/// Most convex parts a [`ConvexParts`] holds.
+pub const MAX_PARTS: usize = 8;
+/// Most polygon vertices a [`ConvexParts`] holds, over all its parts.
+pub const MAX_POINTS: usize = 32;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Part {
+    Disc {
+        center: Point2<f64>,
+        radius: f64,
+    },
+    /// `points[start..start + len]`, counter-clockwise.
+    Polygon {
+        start: u8,
+        len: u8,
+    },
+}
+
+/// A shape as discs and convex polygons in world coordinates, held inline (no allocation),
+/// for exact closed-form tests. See the [module docs](self).
+#[derive(Debug, Clone, Copy)]
+pub struct ConvexParts {
+    points: [Point2<f64>; MAX_POINTS],
+    n_points: u8,
+    parts: [Part; MAX_PARTS],
+    n_parts: u8,
+}
+
+impl ConvexParts {
+    /// `shape` placed at `iso`, if it is a ball, a cuboid, a triangle, a convex polygon or a
+    /// compound of those within the limits.
+    #[must_use]
+    pub fn of(shape: &dyn Shape, iso: &Isometry2<f64>) -> Option<Self> {
+        let mut out = Self {
+            points: [Point2::origin(); MAX_POINTS],
+            n_points: 0,
+            parts: [Part::Disc {
+                center: Point2::origin(),
+                radius: 0.0,
+            }; MAX_PARTS],
+            n_parts: 0,
+        };
+        out.add(shape, iso)?;
+        Some(out)
+    }
+
+    fn add(&mut self, shape: &dyn Shape, iso: &Isometry2<f64>) -> Option<()> {
+        if let Some(c) = shape.as_compound() {
+            for (local, s) in c.shapes() {
+                self.add(s.as_ref(), &(iso * local))?;
+            }
+            return Some(());
+        }
+        if let Some(b) = shape.as_ball() {
+            return self.add_part(Part::Disc {
+                center: iso * Point2::origin(),
+                radius: b.radius,
+            });
+        }
+        if let Some(c) = shape.as_cuboid() {
+            let h = c.half_extents;
+            let pts = [
+                Point2::new(-h.x, -h.y),
+                Point2::new(h.x, -h.y),
+                Point2::new(h.x, h.y),
+                Point2::new(-h.x, h.y),
+            ];
+            return self.add_polygon(&pts, iso);
+        }
+        if let Some(t) = shape.as_triangle() {
+            return self.add_polygon(&[t.a, t.b, t.c], iso);
+        }
+        if let Some(p) = shape.as_convex_polygon() {
+            return self.add_polygon(p.points(), iso);
+        }
+        None
+    }
+
+    fn add_part(&mut self, part: Part) -> Option<()> {
+        let slot = self.parts.get_mut(usize::from(self.n_parts))?;
+        *slot = part;
+        self.n_parts += 1;
+        Some(())
+    }
+
+    fn add_polygon(&mut self, local: &[Point2<f64>], iso: &Isometry2<f64>) -> Option<()> {
+        let start = usize::from(self.n_points);
+        let end = start + local.len();
+        if local.is_empty() || end > MAX_POINTS || usize::from(self.n_parts) >= MAX_PARTS {
+            return None;
+        }
+        for (dst, p) in self.points[start..end].iter_mut().zip(local) {
+            *dst = iso * p;
+        }
+        // Counter-clockwise, whatever order the shape keeps its vertices in.
+        let pts = &mut self.points[start..end];
+        let area2: f64 = (0..pts.len())
+            .map(|i| cross(&pts[i].coords, &pts[(i + 1) % pts.len()].coords))
+            .sum();
+        if area2 < 0.0 {
+            pts.reverse();
+        }
+        self.n_points = end as u8;
+        self.add_part(Part::Polygon {
+            start: start as u8,
+            len: local.len() as u8,
+        })
+    }
+
+    fn parts(&self) -> &[Part] {
+        &self.parts[..usize::from(self.n_parts)]
+    }
+
+    fn polygon(&self, start: u8, len: u8) -> &[Point2<f64>] {
+        let s = usize::from(start);
+        &self.points[s..s + usize::from(len)]
+    }
+
+    /// Whether a disc of `radius` swept from `a` to `b` touches any part.
+    #[must_use]
+    pub fn capsule_touches(&self, a: &Point2<f64>, b: &Point2<f64>, radius: f64) -> bool {
+        self.parts().iter().any(|part| match *part {
+            Part::Disc { center, radius: r } => {
+                let reach = radius + r;
+                point_segment_distance_squared(&center, a, b) <= reach * reach
+            }
+            Part::Polygon { start, len } => {
+                segment_polygon_distance_squared(a, b, self.polygon(start, len)) <= radius * radius
+            }
+        })
+    }
+
+    /// Whether any part of `self` touches any part of `other`.
+    #[must_use]
+    pub fn touches(&self, other: &ConvexParts) -> bool {
+        self.parts().iter().any(|p| {
+            other.parts().iter().any(|q| match (*p, *q) {
+                (
+                    Part::Disc {
+                        center: c1,
+                        radius: r1,
+                    },
+                    Part::Disc {
+                        center: c2,
+                        radius: r2,
+                    },
+                ) => (c1 - c2).norm_squared() <= (r1 + r2) * (r1 + r2),
+                (Part::Disc { center, radius }, Part::Polygon { start, len }) => {
+                    point_polygon_distance_squared(&center, other.polygon(start, len))
+                        <= radius * radius
+                }
+                (Part::Polygon { start, len }, Part::Disc { center, radius }) => {
+                    point_polygon_distance_squared(&center, self.polygon(start, len))
+                        <= radius * radius
+                }
+                (Part::Polygon { start: s1, len: l1 }, Part::Polygon { start: s2, len: l2 }) => {
+                    polygons_touch(self.polygon(s1, l1), other.polygon(s2, l2))
+                }
+            })
+        })
+    }
+}
+
+fn cross(u: &Vector2<f64>, v: &Vector2<f64>) -> f64 {
+    u.x * v.y - u.y * v.x
+}
+
+/// Squared distance from `p` to the segment `a`-`b` (a point when they coincide).
+fn point_segment_distance_squared(p: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>) -> f64 {
+    let ab = b - a;
+    let l2 = ab.norm_squared();
+    let t = if l2 > 0.0 {
+        ((p - a).dot(&ab) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a + ab * t - p).norm_squared()
+}
+
+/// Whether `p` lies inside or on the counter-clockwise convex polygon.
+fn inside(p: &Point2<f64>, poly: &[Point2<f64>]) -> bool {
+    (0..poly.len()).all(|i| {
+        let (u, v) = (&poly[i], &poly[(i + 1) % poly.len()]);
+        cross(&(v - u), &(p - u)) >= 0.0
+    })
+}
+
+/// Squared distance from `p` to the counter-clockwise convex polygon (0 inside).
+fn point_polygon_distance_squared(p: &Point2<f64>, poly: &[Point2<f64>]) -> f64 {
+    if inside(p, poly) {
+        return 0.0;
+    }
+    (0..poly.len())
+        .map(|i| point_segment_distance_squared(p, &poly[i], &poly[(i + 1) % poly.len()]))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Whether the segments `a`-`b` and `c`-`d` cross at a point inside both (the touching and
+/// collinear cases are left to the endpoint distances, which are 0 there).
+fn segments_cross(a: &Point2<f64>, b: &Point2<f64>, c: &Point2<f64>, d: &Point2<f64>) -> bool {
+    let (ab, cd) = (b - a, d - c);
+    let o1 = cross(&ab, &(c - a));
+    let o2 = cross(&ab, &(d - a));
+    let o3 = cross(&cd, &(a - c));
+    let o4 = cross(&cd, &(b - c));
+    o1 * o2 < 0.0 && o3 * o4 < 0.0
+}
+
+/// Squared distance from the segment `a`-`b` to the counter-clockwise convex polygon (0
+/// where they overlap).
+fn segment_polygon_distance_squared(a: &Point2<f64>, b: &Point2<f64>, poly: &[Point2<f64>]) -> f64 {
+    if inside(a, poly) || inside(b, poly) {
+        return 0.0;
+    }
+    let mut best = f64::INFINITY;
+    for i in 0..poly.len() {
+        let (c, d) = (&poly[i], &poly[(i + 1) % poly.len()]);
+        if segments_cross(a, b, c, d) {
+            return 0.0;
+        }
+        best = best
+            .min(point_segment_distance_squared(a, c, d))
+            .min(point_segment_distance_squared(b, c, d))
+            .min(point_segment_distance_squared(c, a, b))
+            .min(point_segment_distance_squared(d, a, b));
+    }
+    best
+}
+
+/// The separating-axis test for two convex polygons: they touch unless an edge normal of
+/// one separates their projections strictly.
+fn polygons_touch(p: &[Point2<f64>], q: &[Point2<f64>]) -> bool {
+    fn separates(edges_of: &[Point2<f64>], other: &[Point2<f64>]) -> bool {
+        (0..edges_of.len()).any(|i| {
+            let (u, v) = (&edges_of[i], &edges_of[(i + 1) % edges_of.len()]);
+            // Outward normal of a counter-clockwise polygon's edge.
+            let e = v - u;
+            let n = Vector2::new(e.y, -e.x);
+            let own = edges_of
+                .iter()
+                .map(|w| n.dot(&w.coords))
+                .fold(f64::NEG_INFINITY, f64::max);
+            other.iter().all(|w| n.dot(&w.coords) > own)
+        })
+    }
+    !(separates(p, q) || separates(q, p))
+}
+
+#[cfg(test)]
+mod tests {
+    use exp_core::na::{Isometry2, Point2, Vector2};
+    use exp_core::parry2d;
+    use exp_core::parry2d::shape::{Capsule, SharedShape};
+    use proptest::prelude::*;
+
+    use super::ConvexParts;
+
+    /// A random shape of the kinds maps and footprints use, in its body frame.
+    fn shape() -> impl Strategy<Value = SharedShape> {
+        let polygon = (3usize..7, 0.05f64..0.8, any::<u64>()).prop_map(|(n, r, seed)| {
+            // A convex polygon: points on a circle at sorted random angles.
+            let mut angles: Vec<f64> = (0..n)
+                .map(|k| {
+                    let h = seed.rotate_left(k as u32 * 9) % 10_000;
+                    h as f64 / 10_000.0 * std::f64::consts::TAU
+                })
+                .collect();
+            angles.sort_by(f64::total_cmp);
+            angles.dedup_by(|a, b| (*a - *b).abs() < 0.2);
+            if angles.len() < 3 {
+                angles = vec![0.0, 2.1, 4.2];
+            }
+            let pts: Vec<Point2<f64>> = angles
+                .iter()
+                .map(|a| Point2::new(r * a.cos(), 0.7 * r * a.sin()))
+                .collect();
+            SharedShape::convex_polyline(pts).expect("convex")
+        });
+        prop_oneof![
+            (0.02f64..0.6).prop_map(SharedShape::ball),
+            (0.02f64..0.8, 0.02f64..0.8).prop_map(|(a, b)| SharedShape::cuboid(a, b)),
+            polygon.clone(),
+            (polygon, 0.05f64..0.3, -0.5f64..0.5, -0.5f64..0.5).prop_map(|(p, r, x, y)| {
+                SharedShape::compound(vec![
+                    (Isometry2::identity(), p),
+                    (Isometry2::translation(x, y), SharedShape::ball(r)),
+                ])
+            }),
+        ]
+    }
+
+    fn iso() -> impl Strategy<Value = Isometry2<f64>> {
+        (-1.5f64..1.5, -1.5f64..1.5, -4.0f64..4.0)
+            .prop_map(|(x, y, a)| Isometry2::new(Vector2::new(x, y), a))
+    }
+
+    /// parry2d's signed distance: negative when the shapes overlap.
+    fn signed(
+        i1: &Isometry2<f64>,
+        s1: &dyn parry2d::shape::Shape,
+        i2: &Isometry2<f64>,
+        s2: &dyn parry2d::shape::Shape,
+    ) -> f64 {
+        parry2d::query::contact(i1, s1, i2, s2, 10.0)
+            .expect("supported")
+            .map_or(f64::INFINITY, |c| c.dist)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+
+        #[test]
+        fn capsule_test_equals_parry(
+            s in shape(),
+            at in iso(),
+            a in (-2.0f64..2.0, -2.0f64..2.0),
+            b in (-2.0f64..2.0, -2.0f64..2.0),
+            r in 0.0f64..0.5,
+            point in any::<bool>(),
+        ) {
+            let a = Point2::new(a.0, a.1);
+            let b = if point { a } else { Point2::new(b.0, b.1) };
+            let parts = ConvexParts::of(s.as_ref(), &at).expect("supported shape");
+            let capsule = Capsule::new(a, b, r);
+            let id = Isometry2::identity();
+            let d = signed(&id, &capsule, &at, s.as_ref());
+            // Away from exact contact, where rounding decides.
+            prop_assume!(d.abs() > 1e-7);
+            prop_assert_eq!(parts.capsule_touches(&a, &b, r), d <= 0.0, "signed distance {}", d);
+        }
+
+        #[test]
+        fn shape_test_equals_parry(s1 in shape(), i1 in iso(), s2 in shape(), i2 in iso()) {
+            let p1 = ConvexParts::of(s1.as_ref(), &i1).expect("supported shape");
+            let p2 = ConvexParts::of(s2.as_ref(), &i2).expect("supported shape");
+            let d = signed(&i1, s1.as_ref(), &i2, s2.as_ref());
+            prop_assume!(d.abs() > 1e-7);
+            prop_assert_eq!(p1.touches(&p2), d <= 0.0, "signed distance {}", d);
+            prop_assert_eq!(p2.touches(&p1), d <= 0.0);
+        }
+    }
+
+    #[test]
+    fn touching_counts() {
+        let square = SharedShape::cuboid(0.5, 0.5);
+        let parts = ConvexParts::of(square.as_ref(), &Isometry2::identity()).expect("cuboid");
+        // A disc swept along x = 1 with radius 0.5 grazes the side x = 0.5.
+        assert!(parts.capsule_touches(&Point2::new(1.0, -2.0), &Point2::new(1.0, 2.0), 0.5));
+        assert!(!parts.capsule_touches(&Point2::new(1.0, -2.0), &Point2::new(1.0, 2.0), 0.49));
+        let other =
+            ConvexParts::of(square.as_ref(), &Isometry2::translation(1.0, 0.3)).expect("cuboid");
+        assert!(parts.touches(&other));
+        let apart =
+            ConvexParts::of(square.as_ref(), &Isometry2::translation(1.001, 0.3)).expect("cuboid");
+        assert!(!parts.touches(&apart));
+    }
+
+    #[test]
+    fn unsupported_or_too_large_shapes_have_no_parts() {
+        let segment = SharedShape::segment(Point2::origin(), Point2::new(1.0, 0.0));
+        assert!(ConvexParts::of(segment.as_ref(), &Isometry2::identity()).is_none());
+        let many = SharedShape::compound(
+            (0..9)
+                .map(|k| {
+                    (
+                        Isometry2::translation(f64::from(k), 0.0),
+                        SharedShape::ball(0.1),
+                    )
+                })
+                .collect(),
+        );
+        assert!(ConvexParts::of(many.as_ref(), &Isometry2::identity()).is_none());
+    }
+}
