@@ -220,40 +220,28 @@ impl<A, B> PoseGaussian<A, B> {
     /// one, against 55 degrees for the sigma points.
     #[must_use]
     pub fn surface_points(&self, params: SigmaParams) -> [Se2<A, B>; 26] {
-        let s = self.sqrt_covariance() * (3.0 + params.kappa).sqrt();
-        let (h, t) = (std::f64::consts::FRAC_1_SQRT_2, 1.0 / 3f64.sqrt());
-        let mut dirs = [Vector3::zeros(); 26];
-        let mut n = 0;
-        let mut push = |v: Vector3<f64>| {
-            dirs[n] = v;
-            n += 1;
-        };
-        for i in 0..3 {
-            for sign in [1.0, -1.0] {
-                let mut v = Vector3::zeros();
-                v[i] = sign;
-                push(v);
-            }
-        }
-        for (i, j) in [(0, 1), (0, 2), (1, 2)] {
-            for (a, b) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
-                let mut v = Vector3::zeros();
-                v[i] = a * h;
-                v[j] = b * h;
-                push(v);
-            }
-        }
-        for a in [1.0, -1.0] {
-            for b in [1.0, -1.0] {
-                for c in [1.0, -1.0] {
-                    push(Vector3::new(a * t, b * t, c * t));
-                }
-            }
-        }
-        dirs.map(|u| {
-            let v = self.mean + s * u;
-            Se2::new_unchecked(v.x, v.y, v.z)
-        })
+        surface_points_from(self.mean, &self.sigma_root(params))
+    }
+
+    /// The square root the sigma points and the surface points are laid out with: the
+    /// covariance's symmetric square root times `sqrt(3 + kappa)`.
+    ///
+    /// It turns with the distribution: for the distribution seen from another frame
+    /// ([`PoseGaussian::transformed`], covariance `J P J^T` with `J = diag(R, 1)`), the
+    /// root is `J S J^T`, so a root computed once serves every frame; and where spreads
+    /// equal in x and y are added ([`PoseGaussian::with_added_std`]) the order of turning
+    /// and adding does not matter. With [`PoseGaussian::surface_points_at`] that saves the
+    /// eigen-decomposition in loops that place one distribution many times.
+    #[must_use]
+    pub fn sigma_root(&self, params: SigmaParams) -> Matrix3<f64> {
+        self.sqrt_covariance() * (3.0 + params.kappa).sqrt()
+    }
+
+    /// [`PoseGaussian::surface_points`] of a distribution with this mean and this root
+    /// ([`PoseGaussian::sigma_root`]).
+    #[must_use]
+    pub fn surface_points_at(mean: &Se2<A, B>, root: &Matrix3<f64>) -> [Se2<A, B>; 26] {
+        surface_points_from(mean.to_vector(), root)
     }
 
     /// Mahalanobis distance of `pose` from the mean, the angle difference wrapped.
@@ -478,4 +466,42 @@ impl Welford {
     pub fn gaussian<A, B>(&self) -> Option<PoseGaussian<A, B>> {
         (self.count > 0).then(|| PoseGaussian::new_unchecked(self.mean, self.covariance()))
     }
+}
+
+/// The 26 points of [`PoseGaussian::surface_points`] around `mean` (x, y, theta) through
+/// the root `s`.
+fn surface_points_from<A, B>(mean: Vector3<f64>, s: &Matrix3<f64>) -> [Se2<A, B>; 26] {
+    let (h, t) = (std::f64::consts::FRAC_1_SQRT_2, 1.0 / 3f64.sqrt());
+    let mut dirs = [Vector3::zeros(); 26];
+    let mut n = 0;
+    let mut push = |v: Vector3<f64>| {
+        dirs[n] = v;
+        n += 1;
+    };
+    for i in 0..3 {
+        for sign in [1.0, -1.0] {
+            let mut v = Vector3::zeros();
+            v[i] = sign;
+            push(v);
+        }
+    }
+    for (i, j) in [(0, 1), (0, 2), (1, 2)] {
+        for (a, b) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+            let mut v = Vector3::zeros();
+            v[i] = a * h;
+            v[j] = b * h;
+            push(v);
+        }
+    }
+    for a in [1.0, -1.0] {
+        for b in [1.0, -1.0] {
+            for c in [1.0, -1.0] {
+                push(Vector3::new(a * t, b * t, c * t));
+            }
+        }
+    }
+    dirs.map(|u| {
+        let v = mean + s * u;
+        Se2::new_unchecked(v.x, v.y, v.z)
+    })
 }

@@ -553,8 +553,11 @@ pub fn segment_signed_depth(
     let prediction_m = prediction_m.max(0.0);
     // Where the disc's centre stays outside the shape, the depth is the radius less the
     // distance from the centre's path to the shape (one GJK distance, or a point
-    // projection); only a path into the shape needs the capsule's penetration (EPA).
-    let core_distance = if a == b {
+    // projection; in closed form for the shapes `ConvexParts` holds); only a path into
+    // the shape needs the capsule's penetration (EPA).
+    let core_distance = if let Some(parts) = ConvexParts::of(shape, iso) {
+        parts.segment_distance(a, b)
+    } else if a == b {
         shape.distance_to_point(iso, a, true)
     } else {
         exp_core::parry2d::query::distance(

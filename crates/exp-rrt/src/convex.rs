@@ -148,6 +148,23 @@ impl ConvexParts {
         })
     }
 
+    /// The distance from the segment `a`-`b` to the nearest part, metres: 0 where the
+    /// segment touches or enters one.
+    #[must_use]
+    pub fn segment_distance(&self, a: &Point2<f64>, b: &Point2<f64>) -> f64 {
+        self.parts()
+            .iter()
+            .map(|part| match *part {
+                Part::Disc { center, radius } => {
+                    (point_segment_distance_squared(&center, a, b).sqrt() - radius).max(0.0)
+                }
+                Part::Polygon { start, len } => {
+                    segment_polygon_distance_squared(a, b, self.polygon(start, len)).sqrt()
+                }
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// Whether any part of `self` touches any part of `other`.
     #[must_use]
     pub fn touches(&self, other: &ConvexParts) -> bool {
@@ -345,6 +362,21 @@ mod tests {
             // Away from exact contact, where rounding decides.
             prop_assume!(d.abs() > 1e-7);
             prop_assert_eq!(parts.capsule_touches(&a, &b, r), d <= 0.0, "signed distance {}", d);
+        }
+
+        #[test]
+        fn segment_distance_equals_parry(
+            s in shape(),
+            at in iso(),
+            a in (-2.0f64..2.0, -2.0f64..2.0),
+            b in (-2.0f64..2.0, -2.0f64..2.0),
+        ) {
+            let (a, b) = (Point2::new(a.0, a.1), Point2::new(b.0, b.1));
+            let parts = ConvexParts::of(s.as_ref(), &at).expect("supported shape");
+            let seg = parry2d::shape::Segment::new(a, b);
+            let d = parry2d::query::distance(&Isometry2::identity(), &seg, &at, s.as_ref())
+                .expect("supported");
+            prop_assert!((parts.segment_distance(&a, &b) - d).abs() < 1e-9, "{} against {}", parts.segment_distance(&a, &b), d);
         }
 
         #[test]

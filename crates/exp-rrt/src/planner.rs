@@ -42,7 +42,7 @@ use std::f64::consts::PI;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use exp_core::na::{Isometry2, Point2, SymmetricEigen, Vector2};
+use exp_core::na::{Isometry2, Matrix3, Point2, SymmetricEigen, Vector2};
 use exp_core::parry2d::bounding_volume::Aabb;
 use exp_core::rng::DetRng;
 use exp_core::{
@@ -425,6 +425,10 @@ struct Primitive {
     robot_sweep: Vec<Isometry2<f64>>,
     /// `[min x, max x, min y, max y]` covering every footprint the check places.
     local_box: [f64; 4],
+    /// With [`ExpRrtConfig::sigma_surface`] and a floor equal in x and y: the widened
+    /// outcome's [`PoseGaussian::sigma_root`] in the stationary frame, turned into each
+    /// check's frame instead of decomposing the covariance there.
+    root: Option<Matrix3<f64>>,
 }
 
 /// The outcome of one push's collision checks (see [`ExpRrtPlanner::explain_push`]).
@@ -1190,19 +1194,27 @@ impl ExpRrtPlanner {
         }
         if self.config.check_sigma_points {
             // Widened in the global frame, as verify and execution's monitoring widen it.
-            let expected = outcome_floored(
-                &prim.outcome.transformed(g_s),
-                &self.config.outcome_floor_std,
-            );
+            let expected = || {
+                outcome_floored(
+                    &prim.outcome.transformed(g_s),
+                    &self.config.outcome_floor_std,
+                )
+            };
             // The sigma points, then (with `sigma_surface`) the 20 more points of their
             // ellipsoid: `surface_points` begins with the 6 sigma points, in their order,
             // so one square root of the covariance serves both.
             if self.config.sigma_surface {
-                for (k, pose) in expected
-                    .surface_points(self.config.sigma)
-                    .iter()
-                    .enumerate()
-                {
+                let points = if let Some(root) = &prim.root {
+                    // The stationary frame's root turned into the global frame: the same
+                    // points as the widened global distribution's (to rounding), with no
+                    // eigen-decomposition.
+                    let (c, s) = (iso.rotation.re, iso.rotation.im);
+                    let j = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
+                    PoseGaussian::surface_points_at(&mean, &(j * root * j.transpose()))
+                } else {
+                    expected().surface_points(self.config.sigma)
+                };
+                for (k, pose) in points.iter().enumerate() {
                     if hits(&self.object, pose.isometry(), None) {
                         return if k < 6 {
                             PushVerdict::SigmaPointCollides(k + 1)
@@ -1212,7 +1224,7 @@ impl ExpRrtPlanner {
                     }
                 }
             } else {
-                for (k, sp) in expected.sigma_points(self.config.sigma)[1..]
+                for (k, sp) in expected().sigma_points(self.config.sigma)[1..]
                     .iter()
                     .enumerate()
                 {
@@ -1306,6 +1318,9 @@ impl Primitive {
             &mean.position().coords,
             object.radius + c * (1.0 + object.radius) + 1e-9,
         );
+        let floor = &config.outcome_floor_std;
+        let root = (config.check_sigma_points && config.sigma_surface && floor[0] == floor[1])
+            .then(|| checked.sigma_root(config.sigma));
         Self {
             id: e.id,
             mean,
@@ -1315,6 +1330,7 @@ impl Primitive {
             object_sweep,
             robot_sweep,
             local_box: bx,
+            root,
         }
     }
 }

@@ -201,6 +201,37 @@ proptest! {
     }
 }
 
+proptest! {
+    /// The root turns with the distribution and commutes with adding equal spreads in x and
+    /// y: a root computed once in the stationary frame gives the surface points of the
+    /// distribution seen from any frame, widened or not.
+    #[test]
+    fn the_sigma_root_turns_with_the_distribution(
+        c in centre(),
+        p in covariance(0.3),
+        frame in se2(),
+        floor in (0.0..0.1f64, 0.0..0.2f64),
+        kappa in 0.0..6.0f64,
+    ) {
+        let mean = Se2::<Stationary, Object>::new(c.x, c.y, c.z).unwrap();
+        let g = PoseGaussian::new(mean, p).unwrap();
+        let g_s: Se2<Global, Stationary> = frame;
+        let params = SigmaParams { kappa };
+        let std = [floor.0, floor.0, floor.1];
+        let direct = g.transformed(&g_s).with_added_std(&std).unwrap().surface_points(params);
+        let root = g.with_added_std(&std).unwrap().sigma_root(params);
+        let (sn, cs) = g_s.theta().sin_cos();
+        let j = Matrix3::new(cs, -sn, 0.0, sn, cs, 0.0, 0.0, 0.0, 1.0);
+        let turned = PoseGaussian::<Global, Object>::surface_points_at(
+            &(g_s * mean),
+            &(j * root * j.transpose()),
+        );
+        for (a, b) in direct.iter().zip(&turned) {
+            prop_assert!(a.distance(b) < 1e-9 && a.angle_to(b) < 1e-9, "{a:?} against {b:?}");
+        }
+    }
+}
+
 #[test]
 fn degenerate_covariance_is_handled() {
     let mean = Se2::<Stationary, Object>::new(1.0, 0.0, 0.0).unwrap();
