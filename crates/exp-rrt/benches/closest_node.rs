@@ -1,4 +1,6 @@
-//! Closest-node query (Eq. 3, exact) at 1k, 10k and 33,750 nodes.
+//! Closest-node query (Eq. 3, exact) at 1k, 10k and 33,750 nodes spread over the map, and
+//! at 1k and 10k nodes bunched in a 1 m square with samples all over the map (a stuck
+//! search's tree: distance hardly tells the nodes apart, headings must).
 //!
 //! `cargo bench -p exp-rrt --bench closest_node`
 
@@ -29,6 +31,35 @@ fn bench(c: &mut Criterion) {
             index.insert(&pose(&mut rng));
         }
         let samples: Vec<_> = (0..1024).map(|_| pose(&mut rng)).collect();
+        let mut k = 0;
+        group.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
+            b.iter(|| {
+                k = (k + 1) % samples.len();
+                index.closest(&samples[k])
+            });
+        });
+    }
+    group.finish();
+    let mut group = c.benchmark_group("closest_node_clustered");
+    for n in [1_000usize, 10_000] {
+        let mut rng = rng_from_seed(n as u64 + 7);
+        let mut index = SimilarityIndex::<Global, Object>::new(&bounds, d_max);
+        for _ in 0..n {
+            index.insert(&Se2::<Global, Object>::new_unchecked(
+                rng.random_range(7.0..8.0),
+                rng.random_range(7.0..8.0),
+                rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),
+            ));
+        }
+        let samples: Vec<_> = (0..1024)
+            .map(|_| {
+                Se2::<Global, Object>::new_unchecked(
+                    rng.random_range(0.0..15.0),
+                    rng.random_range(0.0..15.0),
+                    rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),
+                )
+            })
+            .collect();
         let mut k = 0;
         group.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
             b.iter(|| {

@@ -1,18 +1,26 @@
 //! Exp-RRT's closest node: the tree node of maximum Eq. 3 similarity to a sample, found
 //! exactly and in sub-linear time.
 //!
-//! Eq. 3 is `sim = d_max / dist * cos(dtheta)`, so `sim <= d_max / dist`: a node farther
-//! than `d` from the sample cannot beat `d_max / d`. [`SimilarityIndex`] keeps the nodes in a
-//! uniform grid and visits the cells ring by ring, in order of increasing distance from the
-//! sample; it stops as soon as the distance to the next ring makes `d_max / dist` fall below
-//! the best similarity found. Ties (equal similarity, including `+inf` at zero distance) go
+//! Eq. 3 is `sim = d_max / dist * cos(dtheta)`, so `sim <= d_max * c / dist` for any bound
+//! `c` on `cos(dtheta)`: a node farther than `d` from the sample cannot beat `d_max * c / d`.
+//! [`SimilarityIndex`] sorts the nodes into [`HEADING_BINS`] bins by heading, each a uniform
+//! grid. It searches the sample's own bin first (`c = 1`), then the others outward, each
+//! with `c` the cosine from the sample's heading to the bin's nearer edge, skipping bins
+//! where `c <= 0`. In a bin it visits the cells ring by ring, in order of increasing
+//! distance from the sample, and stops as soon as the distance to the next ring makes
+//! `d_max * c / dist` fall below the best similarity found; a bin whose nodes all lie too
+//! far is skipped whole. Without the heading bins, a tree bunched in one spot (a search
+//! that is stuck) and a sample far from it defeat the distance bound: every node is about as
+//! far, and the search scanned the whole tree. Only if no node scores above 0 (every one
+//! faces away from the sample) is the whole tree scanned. Ties (equal similarity, including `+inf` at zero distance) go
 //! to the lowest node id, exactly as [`brute_force_closest`] decides them; the two are
 //! compared by a property test. Every candidate that can matter is scored with
 //! [`exp_core::similarity_raw`] itself, so the answer is the brute-force answer bit for bit.
 //!
-//! The cell size adapts to the tree: it halves (and the grid is rebuilt) whenever the
-//! average cell holds more than a few nodes, and the rings are clipped to the bounding box
-//! of the nodes so a small tree far from the sample is not searched cell by empty cell.
+//! Each bin's cell size adapts to its nodes: it halves (and the grid is rebuilt) whenever
+//! the average cell holds more than a few nodes, and the rings are clipped to the bounding
+//! box of the nodes and start at the first that meets it, so a small tree far from the
+//! sample is not searched cell by empty cell.
 //!
 //! ```
 //! use exp_core::{Global, Object, Se2};
@@ -72,17 +80,46 @@ pub struct SimilarityIndex<A, B> {
     d_max: f64,
     origin: [f64; 2],
     extent: [f64; 2],
-    cell_m: f64,
-    nx: usize,
-    ny: usize,
-    cells: Vec<Vec<u32>>,
     xs: Vec<f64>,
     ys: Vec<f64>,
     /// Each node's heading as (cos, sin).
     headings: Vec<[f64; 2]>,
+    /// One grid per heading bin ([`HEADING_BINS`] bins of equal width from -pi).
+    bins: Vec<Grid>,
+    /// `cos(k w)` and `sin(k w)` for the bin width `w`, `k = 0..=HEADING_BINS / 2`.
+    cos_k: Vec<f64>,
+    sin_k: Vec<f64>,
+    _frames: PhantomData<fn(B) -> A>,
+}
+
+/// How many heading bins [`SimilarityIndex`] keeps.
+pub const HEADING_BINS: usize = 16;
+
+/// Slack added to a heading bin's cosine bound, so that rounding (in a node's (cos, sin), in
+/// which bin a heading right at an edge falls, in the bound itself) can never prune a node
+/// that ties or beats the best.
+const COS_SLACK: f64 = 1e-9;
+
+/// The nodes of one heading bin in a uniform grid.
+#[derive(Debug, Clone)]
+struct Grid {
+    cell_m: f64,
+    nx: usize,
+    ny: usize,
+    cells: Vec<Vec<u32>>,
+    /// The bin's nodes, in id order.
+    ids: Vec<u32>,
     /// Inclusive cell range `[x0, x1, y0, y1]` that holds nodes.
     occupied: Option<[usize; 4]>,
-    _frames: PhantomData<fn(B) -> A>,
+}
+
+/// The node coordinates a [`Grid`] reads.
+struct Nodes<'a> {
+    xs: &'a [f64],
+    ys: &'a [f64],
+    headings: &'a [[f64; 2]],
+    origin: [f64; 2],
+    extent: [f64; 2],
 }
 
 impl<A, B> SimilarityIndex<A, B> {
@@ -95,22 +132,27 @@ impl<A, B> SimilarityIndex<A, B> {
             (bounds.max[0] - bounds.min[0]).max(MIN_CELL_M),
             (bounds.max[1] - bounds.min[1]).max(MIN_CELL_M),
         ];
-        let cell_m = extent[0].max(extent[1]) / 4.0;
+        let coarse = extent[0].max(extent[1]) / 4.0;
+        let w = std::f64::consts::TAU / HEADING_BINS as f64;
         let mut index = Self {
             d_max,
             origin,
             extent,
-            cell_m,
-            nx: 1,
-            ny: 1,
-            cells: Vec::new(),
             xs: Vec::new(),
             ys: Vec::new(),
             headings: Vec::new(),
-            occupied: None,
+            bins: vec![Grid::empty(); HEADING_BINS],
+            cos_k: (0..=HEADING_BINS / 2)
+                .map(|k| (k as f64 * w).cos())
+                .collect(),
+            sin_k: (0..=HEADING_BINS / 2)
+                .map(|k| (k as f64 * w).sin())
+                .collect(),
             _frames: PhantomData,
         };
-        index.rebuild(cell_m);
+        for b in 0..HEADING_BINS {
+            index.rebuild(b, coarse);
+        }
         index
     }
 
@@ -126,10 +168,13 @@ impl<A, B> SimilarityIndex<A, B> {
         self.xs.is_empty()
     }
 
-    /// The current cell size, metres.
+    /// The finest cell size over the heading bins' grids, metres.
     #[must_use]
     pub fn cell_m(&self) -> f64 {
-        self.cell_m
+        self.bins
+            .iter()
+            .map(|g| g.cell_m)
+            .fold(f64::INFINITY, f64::min)
     }
 
     /// Adds a node; its id is the number of nodes before it.
@@ -139,10 +184,17 @@ impl<A, B> SimilarityIndex<A, B> {
         self.ys.push(pose.y());
         let [_, _, c, sn] = unit_pose(pose);
         self.headings.push([c, sn]);
-        if self.xs.len() > MAX_PER_CELL * self.cells.len() && self.cell_m > MIN_CELL_M {
-            self.rebuild((self.cell_m / 2.0).max(MIN_CELL_M));
+        let b = heading_bin(c, sn);
+        let grid = &mut self.bins[b];
+        grid.ids.push(id);
+        if grid.ids.len() > MAX_PER_CELL * grid.cells.len() && grid.cell_m > MIN_CELL_M {
+            let finer = (grid.cell_m / 2.0).max(MIN_CELL_M);
+            self.rebuild(b, finer);
         } else {
-            self.place(id);
+            let nodes = self.nodes();
+            let (cx, cy) =
+                self.bins[b].cell_of(&nodes, nodes.xs[id as usize], nodes.ys[id as usize]);
+            self.bins[b].place(id, cx, cy);
         }
         NodeId(id)
     }
@@ -153,24 +205,156 @@ impl<A, B> SimilarityIndex<A, B> {
         self.ys.clear();
         self.headings.clear();
         let coarse = self.extent[0].max(self.extent[1]) / 4.0;
-        self.rebuild(coarse);
-    }
-
-    fn rebuild(&mut self, cell_m: f64) {
-        self.cell_m = cell_m;
-        self.nx = ((self.extent[0] / cell_m).ceil() as usize).max(1);
-        self.ny = ((self.extent[1] / cell_m).ceil() as usize).max(1);
-        self.cells.iter_mut().for_each(Vec::clear);
-        self.cells.resize_with(self.nx * self.ny, Vec::new);
-        self.occupied = None;
-        for id in 0..self.xs.len() as u32 {
-            self.place(id);
+        for b in 0..HEADING_BINS {
+            self.bins[b].ids.clear();
+            self.rebuild(b, coarse);
         }
     }
 
-    fn place(&mut self, id: u32) {
+    fn nodes(&self) -> Nodes<'_> {
+        Nodes {
+            xs: &self.xs,
+            ys: &self.ys,
+            headings: &self.headings,
+            origin: self.origin,
+            extent: self.extent,
+        }
+    }
+
+    fn rebuild(&mut self, b: usize, cell_m: f64) {
+        let nodes = Nodes {
+            xs: &self.xs,
+            ys: &self.ys,
+            headings: &self.headings,
+            origin: self.origin,
+            extent: self.extent,
+        };
+        self.bins[b].rebuild(&nodes, cell_m);
+    }
+
+    /// The most similar node and its similarity (Eq. 3), ties to the lowest id.
+    #[must_use]
+    pub fn closest(&self, sample: &Se2<A, B>) -> Option<(NodeId, f64)> {
+        if self.xs.is_empty() {
+            return None;
+        }
+        let q = unit_pose(sample);
+        let nodes = self.nodes();
+        if !q.iter().all(|v| v.is_finite()) {
+            return brute_force_ids(&nodes, 0..self.xs.len() as u32, q, self.d_max)
+                .map(|(id, s)| (NodeId(id), s));
+        }
+        // The sample's heading bin, and where in it the heading lies.
+        let w = std::f64::consts::TAU / HEADING_BINS as f64;
+        let phi = q[3].atan2(q[2]);
+        let own = angle_bin(phi);
+        let f = (phi - (-std::f64::consts::PI + own as f64 * w)).clamp(0.0, w);
+        let (sf, cf) = f.sin_cos();
+        let mut best: Option<(u32, f64)> = None;
+        self.bins[own].search(&nodes, q, self.d_max, 1.0, &mut best);
+        // Then the bins outward on both sides, each with its bound on cos(dtheta): the
+        // cosine of the angle from the sample's heading to the bin's nearer edge.
+        let n = HEADING_BINS;
+        for k in 1..=n / 2 {
+            // Counter-clockwise bin `own + k` is `k w - f` away, clockwise bin `own - k`
+            // `(k - 1) w + f`; at `k = n / 2` they are the same bin.
+            let ccw = self.cos_k[k] * cf + self.sin_k[k] * sf;
+            let cw = self.cos_k[k - 1] * cf - self.sin_k[k - 1] * sf;
+            let sides = if k == n / 2 {
+                [((own + k) % n, ccw.max(cw)), (usize::MAX, 0.0)]
+            } else {
+                [((own + k) % n, ccw), ((own + n - k) % n, cw)]
+            };
+            for (bin, cos) in sides {
+                let bound = (cos + COS_SLACK).min(1.0);
+                if bin == usize::MAX || bound <= 0.0 {
+                    // Nothing there scores above 0: it can only matter if nothing does.
+                    continue;
+                }
+                self.bins[bin].search(&nodes, q, self.d_max, bound, &mut best);
+            }
+        }
+        if best.is_none_or(|(_, s)| s <= 0.0) {
+            // No node scores above 0 (every one faces away): the exact scan.
+            return brute_force_ids(&nodes, 0..self.xs.len() as u32, q, self.d_max)
+                .map(|(id, s)| (NodeId(id), s));
+        }
+        best.map(|(id, s)| (NodeId(id), s))
+    }
+}
+
+/// The heading bin of a heading given as (cos, sin).
+fn heading_bin(c: f64, s: f64) -> usize {
+    angle_bin(s.atan2(c))
+}
+
+/// The heading bin of an angle in [-pi, pi].
+fn angle_bin(a: f64) -> usize {
+    let w = std::f64::consts::TAU / HEADING_BINS as f64;
+    let k = ((a + std::f64::consts::PI) / w).floor();
+    if k.is_nan() || k < 0.0 {
+        0
+    } else {
+        (k as usize).min(HEADING_BINS - 1)
+    }
+}
+
+/// The best of `ids` by Eq. 3, ties to the lowest id.
+fn brute_force_ids(
+    nodes: &Nodes<'_>,
+    ids: impl Iterator<Item = u32>,
+    q: [f64; 4],
+    d_max: f64,
+) -> Option<(u32, f64)> {
+    let mut best: Option<(u32, f64)> = None;
+    for id in ids {
+        let s = similarity_raw(nodes.node(id), q, d_max);
+        if best.is_none_or(|(bid, b)| s > b || (s == b && id < bid)) {
+            best = Some((id, s));
+        }
+    }
+    best
+}
+
+impl Nodes<'_> {
+    fn node(&self, id: u32) -> [f64; 4] {
         let i = id as usize;
-        let (cx, cy) = self.cell_of(self.xs[i], self.ys[i]);
+        [
+            self.xs[i],
+            self.ys[i],
+            self.headings[i][0],
+            self.headings[i][1],
+        ]
+    }
+}
+
+impl Grid {
+    fn empty() -> Self {
+        Self {
+            cell_m: 1.0,
+            nx: 1,
+            ny: 1,
+            cells: Vec::new(),
+            ids: Vec::new(),
+            occupied: None,
+        }
+    }
+
+    fn rebuild(&mut self, nodes: &Nodes<'_>, cell_m: f64) {
+        self.cell_m = cell_m;
+        self.nx = ((nodes.extent[0] / cell_m).ceil() as usize).max(1);
+        self.ny = ((nodes.extent[1] / cell_m).ceil() as usize).max(1);
+        self.cells.iter_mut().for_each(Vec::clear);
+        self.cells.resize_with(self.nx * self.ny, Vec::new);
+        self.occupied = None;
+        for k in 0..self.ids.len() {
+            let id = self.ids[k];
+            let (cx, cy) = self.cell_of(nodes, nodes.xs[id as usize], nodes.ys[id as usize]);
+            self.place(id, cx, cy);
+        }
+    }
+
+    fn place(&mut self, id: u32, cx: usize, cy: usize) {
         self.cells[cy * self.nx + cx].push(id);
         self.occupied = Some(match self.occupied {
             None => [cx, cx, cy, cy],
@@ -178,7 +362,7 @@ impl<A, B> SimilarityIndex<A, B> {
         });
     }
 
-    fn cell_of(&self, x: f64, y: f64) -> (usize, usize) {
+    fn cell_of(&self, nodes: &Nodes<'_>, x: f64, y: f64) -> (usize, usize) {
         let clamp = |v: f64, n: usize| {
             if v.is_nan() || v < 0.0 {
                 0
@@ -187,54 +371,79 @@ impl<A, B> SimilarityIndex<A, B> {
             }
         };
         (
-            clamp((x - self.origin[0]) / self.cell_m, self.nx),
-            clamp((y - self.origin[1]) / self.cell_m, self.ny),
+            clamp((x - nodes.origin[0]) / self.cell_m, self.nx),
+            clamp((y - nodes.origin[1]) / self.cell_m, self.ny),
         )
     }
 
-    /// The most similar node and its similarity (Eq. 3), ties to the lowest id.
-    #[must_use]
-    pub fn closest(&self, sample: &Se2<A, B>) -> Option<(NodeId, f64)> {
-        let [ox0, ox1, oy0, oy1] = self.occupied?;
-        let q = unit_pose(sample);
+    /// The distance from a sample in cell `(cx, cy)` (`f`: its distances to that cell's
+    /// left, right, bottom and top sides) to the block of cells `occupied`: 0 inside.
+    fn gap_to_block(occupied: [usize; 4], cx: usize, cy: usize, h: f64, f: [f64; 4]) -> f64 {
+        let [ox0, ox1, oy0, oy1] = occupied;
+        let gap = |lo: usize, hi: usize, c: usize, f_lo: f64, f_hi: f64| {
+            if c < lo {
+                f_hi + (lo - c - 1) as f64 * h
+            } else if c > hi {
+                f_lo + (c - hi - 1) as f64 * h
+            } else {
+                0.0
+            }
+        };
+        gap(ox0, ox1, cx, f[0], f[1]).hypot(gap(oy0, oy1, cy, f[2], f[3]))
+    }
+
+    /// Folds into `best` every node of this grid that can beat or tie it, given that no
+    /// node here has `cos(dtheta)` above `cos_bound` (> 0): rings of cells around the
+    /// sample, in order of distance, until `d_max * cos_bound / dist` falls below the best.
+    fn search(
+        &self,
+        nodes: &Nodes<'_>,
+        q: [f64; 4],
+        d_max: f64,
+        cos_bound: f64,
+        best: &mut Option<(u32, f64)>,
+    ) {
+        let Some([ox0, ox1, oy0, oy1]) = self.occupied else {
+            return;
+        };
         let (sx, sy) = (q[0], q[1]);
-        let (cx, cy) = self.cell_of(sx, sy);
+        let (cx, cy) = self.cell_of(nodes, sx, sy);
         let h = self.cell_m;
-        // Distances from the sample to its own cell's sides; a side beyond which no
-        // occupied cell lies is infinitely far.
-        let x_lo = self.origin[0] + cx as f64 * h;
-        let y_lo = self.origin[1] + cy as f64 * h;
+        let reach = d_max * cos_bound;
+        // Distances from the sample to its own cell's sides.
+        let x_lo = nodes.origin[0] + cx as f64 * h;
+        let y_lo = nodes.origin[1] + cy as f64 * h;
         let (fl, fr) = (sx - x_lo, x_lo + h - sx);
         let (fb, ft) = (sy - y_lo, y_lo + h - sy);
-        let mut best: Option<(u32, f64)> = None;
-        let d_max = self.d_max;
+        // No node of the occupied block can win: skip the bin.
+        if let Some((_, b)) = *best {
+            let dmin = Self::gap_to_block([ox0, ox1, oy0, oy1], cx, cy, h, [fl, fr, fb, ft]);
+            if b > 0.0 && dmin > 0.0 && reach / (dmin * (1.0 - BOUND_SLACK)) < b {
+                return;
+            }
+        }
         let score = |id: u32, best: &mut Option<(u32, f64)>| {
             let i = id as usize;
-            let node = |i: usize| {
-                [
-                    self.xs[i],
-                    self.ys[i],
-                    self.headings[i][0],
-                    self.headings[i][1],
-                ]
-            };
-            let (dx, dy) = (self.xs[i] - sx, self.ys[i] - sy);
+            let (dx, dy) = (nodes.xs[i] - sx, nodes.ys[i] - sy);
             if let Some((bid, b)) = *best {
-                // Cheap pre-test with squared distances: d_max / dist < b cannot win.
+                // Cheap pre-test with squared distances: reach / dist < b cannot win.
                 let d2 = dx * dx + dy * dy;
-                if b > 0.0 && d_max * d_max < b * b * d2 * (1.0 - BOUND_SLACK) {
+                if b > 0.0 && reach * reach < b * b * d2 * (1.0 - BOUND_SLACK) {
                     return;
                 }
-                let s = similarity_raw(node(i), q, d_max);
+                let s = similarity_raw(nodes.node(id), q, d_max);
                 if s > b || (s == b && id < bid) {
                     *best = Some((id, s));
                 }
             } else {
-                let s = similarity_raw(node(i), q, d_max);
-                *best = Some((id, s));
+                *best = Some((id, similarity_raw(nodes.node(id), q, d_max)));
             }
         };
-        let mut r = 0usize;
+        // Rings nearer than the occupied block hold nothing: start at the first that meets it.
+        let mut r = (ox0.saturating_sub(cx))
+            .max(cx.saturating_sub(ox1))
+            .max(oy0.saturating_sub(cy))
+            .max(cy.saturating_sub(oy1));
         loop {
             // Cells of Chebyshev ring r around (cx, cy), clipped to the occupied box.
             let (xa, xb) = (cx.saturating_sub(r), cx + r);
@@ -262,7 +471,7 @@ impl<A, B> SimilarityIndex<A, B> {
                 }
             };
             {
-                let mut f = |id: u32| score(id, &mut best);
+                let mut f = |id: u32| score(id, best);
                 if r == 0 {
                     row(cy, &mut f);
                 } else {
@@ -289,15 +498,14 @@ impl<A, B> SimilarityIndex<A, B> {
             let down = if ya <= oy0 { inf } else { fb + rf };
             let up = if yb >= oy1 { inf } else { ft + rf };
             let dmin = left.min(right).min(down).min(up).max(0.0);
-            if let Some((_, b)) = best
+            if let Some((_, b)) = *best
                 && dmin > 0.0
-                && d_max / (dmin * (1.0 - BOUND_SLACK)) < b
+                && reach / (dmin * (1.0 - BOUND_SLACK)) < b
             {
                 break;
             }
             r += 1;
         }
-        best.map(|(id, s)| (NodeId(id), s))
     }
 }
 

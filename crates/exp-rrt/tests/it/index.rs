@@ -58,6 +58,30 @@ proptest! {
             }
         }
     }
+
+    /// A tree bunched in one spot and samples all over (the planner's trees when it is
+    /// stuck): distance hardly tells nodes apart, the heading bins must.
+    #[test]
+    fn clustered_tree_equals_brute_force(
+        nodes in proptest::collection::vec(
+            (5.0..5.6f64, 5.0..5.6f64, exp_core::strategies::angle())
+                .prop_map(|(x, y, t)| Se2::<Global, Object>::new_unchecked(x, y, t)),
+            1..600,
+        ),
+        samples in proptest::collection::vec(pose(), 1..40),
+    ) {
+        let d_max = 15.0 * 2f64.sqrt();
+        let mut index = SimilarityIndex::<Global, Object>::new(&BOUNDS, d_max);
+        for p in &nodes {
+            index.insert(p);
+        }
+        for q in &samples {
+            let got = index.closest(q);
+            let want = brute_force_closest(&nodes, q, d_max);
+            prop_assert_eq!(got.map(|g| g.0), want.map(|w| w.0), "sample {:?}", q);
+            prop_assert_eq!(got.map(|g| g.1.to_bits()), want.map(|w| w.1.to_bits()));
+        }
+    }
 }
 
 #[test]
