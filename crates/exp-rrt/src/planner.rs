@@ -38,6 +38,7 @@
 //! duplicate nodes and a tree that can grow no further stops with
 //! [`SearchFailure::Exhausted`](crate::SearchFailure::Exhausted).
 
+use std::collections::BinaryHeap;
 use std::f64::consts::PI;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -1537,6 +1538,45 @@ struct PushExtender<'p> {
     start_depth: Option<f64>,
 }
 
+/// An extension candidate in [`PushExtender`]'s heap: the greater similarity first, ties to
+/// the lower index, as the scan for the first candidate orders them (0 and -0 equal).
+#[derive(Debug, Clone, Copy)]
+struct Candidate {
+    sim: f64,
+    index: usize,
+}
+
+impl Candidate {
+    fn new(sim: f64, index: usize) -> Self {
+        Self {
+            sim: if sim == 0.0 { 0.0 } else { sim },
+            index,
+        }
+    }
+}
+
+impl PartialEq for Candidate {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == std::cmp::Ordering::Equal
+    }
+}
+
+impl Eq for Candidate {}
+
+impl PartialOrd for Candidate {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Candidate {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.sim
+            .total_cmp(&other.sim)
+            .then(other.index.cmp(&self.index))
+    }
+}
+
 /// A cached transit: (node index, push start position) and the waypoints found, if any.
 type TransitKey = ((usize, Point2<f64>), Option<Vec<Point2<f64>>>);
 
@@ -1656,22 +1696,33 @@ impl Extender<Se2<Global, Object>> for PushExtender<'_> {
             *sim = similarity_raw(projected, target, planner.d_max);
         }
         let robot_before = from.incoming.map(|e| e.robot_end).or(self.robot_start);
-        loop {
-            // The most similar untried candidate (ties to the lower index).
-            let mut pick: Option<usize> = None;
-            for i in 0..n {
-                if self.is_tried(base, i) {
-                    continue;
-                }
-                if pick.is_none_or(|j| self.sims[i] > self.sims[j]) {
-                    pick = Some(i);
-                }
+        // The most similar untried candidate (ties to the lower index): one scan finds the
+        // first, which usually passes.
+        let mut pick: Option<usize> = None;
+        for i in 0..n {
+            if self.is_tried(base, i) {
+                continue;
             }
-            let i = pick?;
-            if let Some(step) = self.try_candidate(i, base, &from, robot_before, rng) {
+            if pick.is_none_or(|j| self.sims[i] > self.sims[j]) {
+                pick = Some(i);
+            }
+        }
+        let first = pick?;
+        if let Some(step) = self.try_candidate(first, base, &from, robot_before, rng) {
+            return Some(step);
+        }
+        // Where it fails, often many do: the rest in the same order from a heap, not one
+        // scan per candidate.
+        let mut rest: BinaryHeap<Candidate> = (0..n)
+            .filter(|&i| !self.is_tried(base, i))
+            .map(|i| Candidate::new(self.sims[i], i))
+            .collect();
+        while let Some(c) = rest.pop() {
+            if let Some(step) = self.try_candidate(c.index, base, &from, robot_before, rng) {
                 return Some(step);
             }
         }
+        None
     }
 
     /// Every untried experience whose projected mean lands in the goal region, best goal
