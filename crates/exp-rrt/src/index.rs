@@ -92,6 +92,14 @@ pub struct SimilarityIndex<A, B> {
     _frames: PhantomData<fn(B) -> A>,
 }
 
+/// The bounding box of no nodes.
+const EMPTY_BOX: [f64; 4] = [
+    f64::INFINITY,
+    f64::NEG_INFINITY,
+    f64::INFINITY,
+    f64::NEG_INFINITY,
+];
+
 /// How many heading bins [`SimilarityIndex`] keeps.
 pub const HEADING_BINS: usize = 16;
 
@@ -111,6 +119,8 @@ struct Grid {
     ids: Vec<u32>,
     /// Inclusive cell range `[x0, x1, y0, y1]` that holds nodes.
     occupied: Option<[usize; 4]>,
+    /// The nodes' bounding box, `[min x, max x, min y, max y]`.
+    bbox: [f64; 4],
 }
 
 /// The node coordinates a [`Grid`] reads.
@@ -191,10 +201,10 @@ impl<A, B> SimilarityIndex<A, B> {
             let finer = (grid.cell_m / 2.0).max(MIN_CELL_M);
             self.rebuild(b, finer);
         } else {
+            let (x, y) = (self.xs[id as usize], self.ys[id as usize]);
             let nodes = self.nodes();
-            let (cx, cy) =
-                self.bins[b].cell_of(&nodes, nodes.xs[id as usize], nodes.ys[id as usize]);
-            self.bins[b].place(id, cx, cy);
+            let (cx, cy) = self.bins[b].cell_of(&nodes, x, y);
+            self.bins[b].place(id, cx, cy, x, y);
         }
         NodeId(id)
     }
@@ -251,6 +261,8 @@ impl<A, B> SimilarityIndex<A, B> {
         let f = (phi - (-std::f64::consts::PI + own as f64 * w)).clamp(0.0, w);
         let (sf, cf) = f.sin_cos();
         let mut best: Option<(u32, f64)> = None;
+        // Each bin's bound on cos(dtheta), for the fall-back below.
+        let mut cos_bounds = [1.0; HEADING_BINS];
         self.bins[own].search(&nodes, q, self.d_max, 1.0, &mut best);
         // Then the bins outward on both sides, each with its bound on cos(dtheta): the
         // cosine of the angle from the sample's heading to the bin's nearer edge.
@@ -267,6 +279,9 @@ impl<A, B> SimilarityIndex<A, B> {
             };
             for (bin, cos) in sides {
                 let bound = (cos + COS_SLACK).min(1.0);
+                if bin != usize::MAX {
+                    cos_bounds[bin] = bound;
+                }
                 if bin == usize::MAX || bound <= 0.0 {
                     // Nothing there scores above 0: it can only matter if nothing does.
                     continue;
@@ -275,9 +290,37 @@ impl<A, B> SimilarityIndex<A, B> {
             }
         }
         if best.is_none_or(|(_, s)| s <= 0.0) {
-            // No node scores above 0 (every one faces away): the exact scan.
-            return brute_force_ids(&nodes, 0..self.xs.len() as u32, q, self.d_max)
-                .map(|(id, s)| (NodeId(id), s));
+            // No node scores above 0: every one faces away from the sample, and the bins
+            // searched above were searched whole. The best is then the least negative,
+            // `d_max * c / dist` with `c <= 0`: the other bins, by their bound on it (their
+            // cosine bound over their farthest node's distance), best first, each scanned.
+            let mut order: Vec<(f64, usize)> = (0..HEADING_BINS)
+                .filter(|&b| cos_bounds[b] <= 0.0 && !self.bins[b].ids.is_empty())
+                .map(|b| {
+                    let far = self.bins[b].farthest(q[0], q[1]);
+                    let bound = if far > 0.0 {
+                        self.d_max * cos_bounds[b] / far * (1.0 - BOUND_SLACK)
+                    } else if cos_bounds[b] < 0.0 {
+                        f64::NEG_INFINITY
+                    } else {
+                        0.0
+                    };
+                    (bound, b)
+                })
+                .collect();
+            order.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
+            for (bound, b) in order {
+                if best.is_some_and(|(_, s)| bound < s) {
+                    break;
+                }
+                let found =
+                    brute_force_ids(&nodes, self.bins[b].ids.iter().copied(), q, self.d_max);
+                if let Some((id, s)) = found
+                    && best.is_none_or(|(bid, bs)| s > bs || (s == bs && id < bid))
+                {
+                    best = Some((id, s));
+                }
+            }
         }
         best.map(|(id, s)| (NodeId(id), s))
     }
@@ -337,7 +380,18 @@ impl Grid {
             cells: Vec::new(),
             ids: Vec::new(),
             occupied: None,
+            bbox: EMPTY_BOX,
         }
+    }
+
+    /// The distance from `(x, y)` to the farthest corner of the nodes' bounding box: no node
+    /// is farther.
+    fn farthest(&self, x: f64, y: f64) -> f64 {
+        let [x0, x1, y0, y1] = self.bbox;
+        (x - x0)
+            .abs()
+            .max((x - x1).abs())
+            .hypot((y - y0).abs().max((y - y1).abs()))
     }
 
     fn rebuild(&mut self, nodes: &Nodes<'_>, cell_m: f64) {
@@ -347,15 +401,19 @@ impl Grid {
         self.cells.iter_mut().for_each(Vec::clear);
         self.cells.resize_with(self.nx * self.ny, Vec::new);
         self.occupied = None;
+        self.bbox = EMPTY_BOX;
         for k in 0..self.ids.len() {
             let id = self.ids[k];
-            let (cx, cy) = self.cell_of(nodes, nodes.xs[id as usize], nodes.ys[id as usize]);
-            self.place(id, cx, cy);
+            let (x, y) = (nodes.xs[id as usize], nodes.ys[id as usize]);
+            let (cx, cy) = self.cell_of(nodes, x, y);
+            self.place(id, cx, cy, x, y);
         }
     }
 
-    fn place(&mut self, id: u32, cx: usize, cy: usize) {
+    fn place(&mut self, id: u32, cx: usize, cy: usize, x: f64, y: f64) {
         self.cells[cy * self.nx + cx].push(id);
+        let b = &mut self.bbox;
+        *b = [b[0].min(x), b[1].max(x), b[2].min(y), b[3].max(y)];
         self.occupied = Some(match self.occupied {
             None => [cx, cx, cy, cy],
             Some([x0, x1, y0, y1]) => [x0.min(cx), x1.max(cx), y0.min(cy), y1.max(cy)],

@@ -63,13 +63,17 @@ proptest! {
     /// stuck): distance hardly tells nodes apart, the heading bins must.
     #[test]
     fn clustered_tree_equals_brute_force(
-        nodes in proptest::collection::vec(
-            (5.0..5.6f64, 5.0..5.6f64, exp_core::strategies::angle())
-                .prop_map(|(x, y, t)| Se2::<Global, Object>::new_unchecked(x, y, t)),
-            1..600,
-        ),
+        raw in proptest::collection::vec((5.0..5.6f64, 5.0..5.6f64, -1.0..1.0f64), 1..600),
+        heading in exp_core::strategies::angle(),
+        // All headings, or a narrow fan of them (a tree pushed one way): then many samples
+        // face away from every node, and no node scores above 0.
+        spread in prop_oneof![Just(std::f64::consts::PI), 0.05..0.6f64],
         samples in proptest::collection::vec(pose(), 1..40),
     ) {
+        let nodes: Vec<Se2<Global, Object>> = raw
+            .iter()
+            .map(|&(x, y, u)| Se2::new_unchecked(x, y, heading + u * spread))
+            .collect();
         let d_max = 15.0 * 2f64.sqrt();
         let mut index = SimilarityIndex::<Global, Object>::new(&BOUNDS, d_max);
         for p in &nodes {
