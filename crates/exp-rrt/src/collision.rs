@@ -197,7 +197,8 @@ impl MapChecker {
 
     /// Whether `shape` placed at `iso` leaves the bounds or overlaps an obstacle; `radius`
     /// bounds the shape around its origin ([`PlacedShape::radius`]). Same answer as
-    /// [`Map::collides_shape`].
+    /// [`Map::collides_shape`], except at exact contact, where the closed-form tests of
+    /// [`crate::convex`] and parry2d's GJK may round differently.
     #[must_use]
     pub fn collides(&self, placed: &PlacedShape, iso: &Isometry2<f64>) -> bool {
         let t = iso.translation.vector;

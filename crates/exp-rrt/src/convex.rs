@@ -115,6 +115,15 @@ impl ConvexParts {
         let area2: f64 = (0..pts.len())
             .map(|i| cross(&pts[i].coords, &pts[(i + 1) % pts.len()].coords))
             .sum();
+        // A polygon with (next to) no area: left to parry2d, which handles degenerate shapes.
+        let scale = pts
+            .iter()
+            .map(|p| p.coords.norm_squared())
+            .fold(0.0, f64::max)
+            .max(1.0);
+        if area2.is_nan() || area2.abs() <= 1e-12 * scale {
+            return None;
+        }
         if area2 < 0.0 {
             pts.reverse();
         }
@@ -230,34 +239,53 @@ fn point_polygon_distance_squared(p: &Point2<f64>, poly: &[Point2<f64>]) -> f64 
         .fold(f64::INFINITY, f64::min)
 }
 
-/// Whether the segments `a`-`b` and `c`-`d` cross at a point inside both (the touching and
-/// collinear cases are left to the endpoint distances, which are 0 there).
-fn segments_cross(a: &Point2<f64>, b: &Point2<f64>, c: &Point2<f64>, d: &Point2<f64>) -> bool {
-    let (ab, cd) = (b - a, d - c);
-    let o1 = cross(&ab, &(c - a));
-    let o2 = cross(&ab, &(d - a));
-    let o3 = cross(&cd, &(a - c));
-    let o4 = cross(&cd, &(b - c));
-    o1 * o2 < 0.0 && o3 * o4 < 0.0
+/// Whether the segment `a`-`b` meets the counter-clockwise convex polygon (touching
+/// counts): the segment clipped by each edge's inner half-plane (Cyrus-Beck) keeps a piece.
+/// Clipping decides a path through the interior robustly, also one that enters and leaves
+/// exactly through vertices.
+fn segment_meets_polygon(a: &Point2<f64>, b: &Point2<f64>, poly: &[Point2<f64>]) -> bool {
+    let ab = b - a;
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for i in 0..poly.len() {
+        let (u, v) = (&poly[i], &poly[(i + 1) % poly.len()]);
+        let e = v - u;
+        // Outward normal: inside is n . (p - u) <= 0.
+        let n = Vector2::new(e.y, -e.x);
+        let num = n.dot(&(a - u));
+        let den = n.dot(&ab);
+        if den == 0.0 {
+            if num > 0.0 {
+                return false;
+            }
+        } else {
+            let t = -num / den;
+            if den < 0.0 {
+                t0 = t0.max(t);
+            } else {
+                t1 = t1.min(t);
+            }
+            if t0 > t1 {
+                return false;
+            }
+        }
+    }
+    true
 }
 
 /// Squared distance from the segment `a`-`b` to the counter-clockwise convex polygon (0
-/// where they overlap).
+/// where they meet).
 fn segment_polygon_distance_squared(a: &Point2<f64>, b: &Point2<f64>, poly: &[Point2<f64>]) -> f64 {
-    if inside(a, poly) || inside(b, poly) {
+    if segment_meets_polygon(a, b, poly) {
         return 0.0;
     }
+    // Apart, the nearest points include an end of the segment or a vertex.
     let mut best = f64::INFINITY;
     for i in 0..poly.len() {
         let (c, d) = (&poly[i], &poly[(i + 1) % poly.len()]);
-        if segments_cross(a, b, c, d) {
-            return 0.0;
-        }
         best = best
             .min(point_segment_distance_squared(a, c, d))
             .min(point_segment_distance_squared(b, c, d))
-            .min(point_segment_distance_squared(c, a, b))
-            .min(point_segment_distance_squared(d, a, b));
+            .min(point_segment_distance_squared(c, a, b));
     }
     best
 }
@@ -311,8 +339,23 @@ mod tests {
                 .collect();
             SharedShape::convex_polyline(pts).expect("convex")
         });
+        // Triangles in either orientation (parry2d keeps their order).
+        let triangle =
+            proptest::array::uniform6(-0.6f64..0.6).prop_filter_map("a triangle with area", |v| {
+                let (a, b, c) = (
+                    Point2::new(v[0], v[1]),
+                    Point2::new(v[2], v[3]),
+                    Point2::new(v[4], v[5]),
+                );
+                ((b - a).perp(&(c - a)).abs() > 1e-3).then(|| SharedShape::triangle(a, b, c))
+            });
         prop_oneof![
             (0.02f64..0.6).prop_map(SharedShape::ball),
+            triangle.clone(),
+            (triangle, -0.5f64..0.5, 0.0f64..3.0).prop_map(|(t, x, a)| {
+                // A part turned and moved inside a compound (parry2d allows no nesting).
+                SharedShape::compound(vec![(Isometry2::new(Vector2::new(x, 0.0), a), t)])
+            }),
             (0.02f64..0.8, 0.02f64..0.8).prop_map(|(a, b)| SharedShape::cuboid(a, b)),
             polygon.clone(),
             (polygon, 0.05f64..0.3, -0.5f64..0.5, -0.5f64..0.5).prop_map(|(p, r, x, y)| {
@@ -406,7 +449,38 @@ mod tests {
     }
 
     #[test]
+    fn a_path_through_the_interior_is_inside() {
+        // Each path crosses the interior, whatever the rounding puts the points on the
+        // boundary just inside or just outside: the distance is 0, not a hair.
+        let rectangle = SharedShape::cuboid(0.5, 0.3);
+        for k in 0..360 {
+            let at = Isometry2::new(Vector2::new(0.3, -0.2), f64::from(k).to_radians());
+            let parts = ConvexParts::of(rectangle.as_ref(), &at).expect("cuboid");
+            // Edge to edge; vertex to vertex; and through two vertices from beyond them.
+            let paths = [
+                ((-0.5, 0.1), (0.5, -0.2)),
+                ((-0.5, -0.3), (0.5, 0.3)),
+                ((-1.0, -0.6), (1.5, 0.9)),
+            ];
+            for (p, q) in paths {
+                let (a, b) = (at * Point2::new(p.0, p.1), at * Point2::new(q.0, q.1));
+                assert_eq!(parts.segment_distance(&a, &b), 0.0, "at {k} degrees");
+                assert_eq!(parts.segment_distance(&b, &a), 0.0, "at {k} degrees");
+            }
+        }
+    }
+
+    #[test]
     fn unsupported_or_too_large_shapes_have_no_parts() {
+        // A polygon with no area is left to parry2d.
+        let flat = SharedShape::convex_polyline(vec![
+            Point2::new(0.0, 0.0),
+            Point2::new(1.0, 0.0),
+            Point2::new(2.0, 0.0),
+        ]);
+        if let Some(flat) = flat {
+            assert!(ConvexParts::of(flat.as_ref(), &Isometry2::identity()).is_none());
+        }
         let segment = SharedShape::segment(Point2::origin(), Point2::new(1.0, 0.0));
         assert!(ConvexParts::of(segment.as_ref(), &Isometry2::identity()).is_none());
         let many = SharedShape::compound(

@@ -11,9 +11,10 @@
 //! `d_max * c / dist` fall below the best similarity found; a bin whose nodes all lie too
 //! far is skipped whole. Without the heading bins, a tree bunched in one spot (a search
 //! that is stuck) and a sample far from it defeat the distance bound: every node is about as
-//! far, and the search scanned the whole tree. Only if no node scores above 0 (every one
-//! faces away from the sample) is the whole tree scanned. Ties (equal similarity, including `+inf` at zero distance) go
-//! to the lowest node id, exactly as [`brute_force_closest`] decides them; the two are
+//! far, and the search scanned the whole tree. If no node scores above 0 (every one faces
+//! away from the sample), the facing-away bins are scanned node by node, the best bound
+//! (their cosine bound over their farthest node's distance) first, until none can win.
+//! Ties (equal similarity, including `+inf` at zero distance) go to the lowest node id, exactly as [`brute_force_closest`] decides them; the two are
 //! compared by a property test. Every candidate that can matter is scored with
 //! [`exp_core::similarity_raw`] itself, so the answer is the brute-force answer bit for bit.
 //!

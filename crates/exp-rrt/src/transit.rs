@@ -328,8 +328,8 @@ impl<'a> DiscSpace<'a> {
             }
         };
         if allowed < 0.0 {
-            // A clearance to keep: one intersection test of the disc grown by it (GJK
-            // only) decides, with no penetration depth (EPA) to compute.
+            // A clearance to keep: one intersection test of the disc grown by it decides,
+            // with no penetration depth (EPA) to compute.
             !touches(-allowed)
         } else {
             // Contact allowed to this depth: only an overlapping disc needs the depth.
