@@ -3,8 +3,8 @@
 //!
 //! Eq. 3 is `sim = d_max / dist * cos(dtheta)`, so `sim <= d_max * c / dist` for any bound
 //! `c` on `cos(dtheta)`: a node farther than `d` from the sample cannot beat `d_max * c / d`.
-//! [`SimilarityIndex`] sorts the nodes into [`HEADING_BINS`] bins by heading, each a uniform
-//! grid. It searches the sample's own bin first (`c = 1`), then the others outward, each
+//! [`SimilarityIndex`] keeps the nodes in a uniform grid; past [`BIN_FROM_NODES`] nodes it
+//! sorts them into [`HEADING_BINS`] bins by heading, each its own grid. It searches the sample's own bin first (`c = 1`), then the others outward, each
 //! with `c` the cosine from the sample's heading to the bin's nearer edge, skipping bins
 //! where `c <= 0`. In a bin it visits the cells ring by ring, in order of increasing
 //! distance from the sample, and stops as soon as the distance to the next ring makes
@@ -14,8 +14,9 @@
 //! far, and the search scanned the whole tree. If no node scores above 0 (every one faces
 //! away from the sample), the facing-away bins are scanned node by node, the best bound
 //! (their cosine bound over their farthest node's distance) first, until none can win.
-//! Ties (equal similarity, including `+inf` at zero distance) go to the lowest node id, exactly as [`brute_force_closest`] decides them; the two are
-//! compared by a property test. Every candidate that can matter is scored with
+//! Ties (equal similarity, including `+inf` at zero distance) go to the lowest node id,
+//! exactly as [`brute_force_closest`] decides them; the two are compared by a property
+//! test. Every candidate that can matter is scored with
 //! [`exp_core::similarity_raw`] itself, so the answer is the brute-force answer bit for bit.
 //!
 //! Each bin's cell size adapts to its nodes: it halves (and the grid is rebuilt) whenever
@@ -85,7 +86,8 @@ pub struct SimilarityIndex<A, B> {
     ys: Vec<f64>,
     /// Each node's heading as (cos, sin).
     headings: Vec<[f64; 2]>,
-    /// One grid per heading bin ([`HEADING_BINS`] bins of equal width from -pi).
+    /// One grid per heading bin ([`HEADING_BINS`] bins of equal width from -pi), or one
+    /// grid for all up to [`BIN_FROM_NODES`] nodes.
     bins: Vec<Grid>,
     /// `cos(k w)` and `sin(k w)` for the bin width `w`, `k = 0..=HEADING_BINS / 2`.
     cos_k: Vec<f64>,
@@ -101,8 +103,13 @@ const EMPTY_BOX: [f64; 4] = [
     f64::NEG_INFINITY,
 ];
 
-/// How many heading bins [`SimilarityIndex`] keeps.
+/// How many heading bins [`SimilarityIndex`] keeps once it holds more than
+/// [`BIN_FROM_NODES`] nodes.
 pub const HEADING_BINS: usize = 16;
+
+/// Up to this many nodes [`SimilarityIndex`] keeps them in one grid: a small tree is
+/// searched fastest in one (each bin's search has a fixed cost).
+pub const BIN_FROM_NODES: usize = 512;
 
 /// Slack added to a heading bin's cosine bound, so that rounding (in a node's (cos, sin), in
 /// which bin a heading right at an edge falls, in the bound itself) can never prune a node
@@ -152,7 +159,7 @@ impl<A, B> SimilarityIndex<A, B> {
             xs: Vec::new(),
             ys: Vec::new(),
             headings: Vec::new(),
-            bins: vec![Grid::empty(); HEADING_BINS],
+            bins: vec![Grid::empty()],
             cos_k: (0..=HEADING_BINS / 2)
                 .map(|k| (k as f64 * w).cos())
                 .collect(),
@@ -161,9 +168,7 @@ impl<A, B> SimilarityIndex<A, B> {
                 .collect(),
             _frames: PhantomData,
         };
-        for b in 0..HEADING_BINS {
-            index.rebuild(b, coarse);
-        }
+        index.rebuild(0, coarse);
         index
     }
 
@@ -195,7 +200,11 @@ impl<A, B> SimilarityIndex<A, B> {
         self.ys.push(pose.y());
         let [_, _, c, sn] = unit_pose(pose);
         self.headings.push([c, sn]);
-        let b = heading_bin(c, sn);
+        if self.bins.len() == 1 && self.xs.len() > BIN_FROM_NODES {
+            self.split_into_bins();
+            return NodeId(id);
+        }
+        let b = heading_bin(c, sn, self.bins.len());
         let grid = &mut self.bins[b];
         grid.ids.push(id);
         if grid.ids.len() > MAX_PER_CELL * grid.cells.len() && grid.cell_m > MIN_CELL_M {
@@ -216,9 +225,34 @@ impl<A, B> SimilarityIndex<A, B> {
         self.ys.clear();
         self.headings.clear();
         let coarse = self.extent[0].max(self.extent[1]) / 4.0;
+        self.bins.truncate(1);
+        self.bins[0].ids.clear();
+        self.rebuild(0, coarse);
+    }
+
+    /// From one grid to [`HEADING_BINS`]: every node into its heading's bin, each bin's
+    /// grid refined until its average cell holds at most a few nodes.
+    fn split_into_bins(&mut self) {
+        let mut bins = vec![Grid::empty(); HEADING_BINS];
+        for (id, h) in self.headings.iter().enumerate() {
+            bins[heading_bin(h[0], h[1], HEADING_BINS)]
+                .ids
+                .push(id as u32);
+        }
+        self.bins = bins;
+        let coarse = self.extent[0].max(self.extent[1]) / 4.0;
         for b in 0..HEADING_BINS {
-            self.bins[b].ids.clear();
-            self.rebuild(b, coarse);
+            let mut cell_m = coarse;
+            loop {
+                let nx = (self.extent[0] / cell_m).ceil().max(1.0);
+                let ny = (self.extent[1] / cell_m).ceil().max(1.0);
+                let count = self.bins[b].ids.len() as f64;
+                if count <= MAX_PER_CELL as f64 * nx * ny || cell_m <= MIN_CELL_M {
+                    break;
+                }
+                cell_m = (cell_m / 2.0).max(MIN_CELL_M);
+            }
+            self.rebuild(b, cell_m);
         }
     }
 
@@ -255,10 +289,16 @@ impl<A, B> SimilarityIndex<A, B> {
             return brute_force_ids(&nodes, 0..self.xs.len() as u32, q, self.d_max)
                 .map(|(id, s)| (NodeId(id), s));
         }
+        if self.bins.len() == 1 {
+            // One grid: every heading in it (the bound on cos(dtheta) is 1).
+            let mut best = None;
+            self.bins[0].search(&nodes, q, self.d_max, 1.0, &mut best);
+            return best.map(|(id, s)| (NodeId(id), s));
+        }
         // The sample's heading bin, and where in it the heading lies.
         let w = std::f64::consts::TAU / HEADING_BINS as f64;
         let phi = q[3].atan2(q[2]);
-        let own = angle_bin(phi);
+        let own = angle_bin(phi, HEADING_BINS);
         let f = (phi - (-std::f64::consts::PI + own as f64 * w)).clamp(0.0, w);
         let (sf, cf) = f.sin_cos();
         let mut best: Option<(u32, f64)> = None;
@@ -327,19 +367,19 @@ impl<A, B> SimilarityIndex<A, B> {
     }
 }
 
-/// The heading bin of a heading given as (cos, sin).
-fn heading_bin(c: f64, s: f64) -> usize {
-    angle_bin(s.atan2(c))
+/// The heading bin, of `n`, of a heading given as (cos, sin).
+fn heading_bin(c: f64, s: f64, n: usize) -> usize {
+    angle_bin(s.atan2(c), n)
 }
 
-/// The heading bin of an angle in [-pi, pi].
-fn angle_bin(a: f64) -> usize {
-    let w = std::f64::consts::TAU / HEADING_BINS as f64;
+/// The heading bin, of `n` of equal width from -pi, of an angle in [-pi, pi].
+fn angle_bin(a: f64, n: usize) -> usize {
+    let w = std::f64::consts::TAU / n as f64;
     let k = ((a + std::f64::consts::PI) / w).floor();
     if k.is_nan() || k < 0.0 {
         0
     } else {
-        (k as usize).min(HEADING_BINS - 1)
+        (k as usize).min(n - 1)
     }
 }
 

@@ -29,7 +29,7 @@ proptest! {
 
     #[test]
     fn index_equals_brute_force(
-        nodes in proptest::collection::vec(pose(), 1..400),
+        nodes in proptest::collection::vec(pose(), 1..1200),
         dups in proptest::collection::vec(any::<prop::sample::Index>(), 0..20),
         samples in proptest::collection::vec(pose(), 1..30),
         sample_at_node in proptest::collection::vec(any::<prop::sample::Index>(), 0..5),
@@ -45,7 +45,8 @@ proptest! {
             queries.push(poses[s.index(poses.len())]);
         }
         let mut index = SimilarityIndex::<Global, Object>::new(&BOUNDS, d_max);
-        // Query while growing, across the grid's rebuilds.
+        // Query while growing, across the grids' rebuilds and the split into heading bins
+        // (past 512 nodes).
         for (n, p) in poses.iter().enumerate() {
             index.insert(p);
             if n % 37 == 0 || n + 1 == poses.len() {
@@ -63,7 +64,7 @@ proptest! {
     /// stuck): distance hardly tells nodes apart, the heading bins must.
     #[test]
     fn clustered_tree_equals_brute_force(
-        raw in proptest::collection::vec((5.0..5.6f64, 5.0..5.6f64, -1.0..1.0f64), 1..600),
+        raw in proptest::collection::vec((5.0..5.6f64, 5.0..5.6f64, -1.0..1.0f64), 1..1500),
         heading in exp_core::strategies::angle(),
         // All headings, or a narrow fan of them (a tree pushed one way): then many samples
         // face away from every node, and no node scores above 0.
