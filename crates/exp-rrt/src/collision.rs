@@ -1,9 +1,11 @@
 //! Accelerated collision checks against a [`Map`]: a clearance field that accepts a
 //! footprint far from every obstacle in one lookup, a uniform broad-phase grid over the
-//! obstacles' bounding boxes, then parry2d's exact tests.
+//! obstacles' bounding boxes, then exact tests: in closed form for discs and convex polygons
+//! ([`crate::convex`]), parry2d's for any other shape.
 //!
-//! [`MapChecker::collides`] answers exactly what [`Map::collides_shape`] answers (a property
-//! test compares them): a footprint collides when its bounding box leaves the map bounds or
+//! [`MapChecker::collides`] answers what [`Map::collides_shape`] answers, but for exact
+//! contact, where the two round differently (a property test compares them): a footprint
+//! collides when its bounding box leaves the map bounds or
 //! it intersects an obstacle (touching counts). Only the obstacles whose boxes overlap the
 //! query's grid cells are tested, each at most once per query.
 //!
