@@ -287,14 +287,14 @@ fn write_outputs(
         .iter()
         .flat_map(|r| r.plan_times_ms.iter().copied())
         .collect();
-    let hi = times.iter().copied().fold(1.0, f64::max);
+    // Log bins: plan times run from a fraction of a millisecond to seconds, and equal bins
+    // would put nearly every plan in the first.
     let svg = exp_viz::chart::histogram(
         &format!("Planning time per plan ({headline})"),
         "milliseconds",
+        "plans",
         &times,
-        0.0,
-        hi,
-        30,
+        exp_viz::chart::Bins::log_over(&times, 30),
     );
     exp_viz::write_svg(&out.join("plan_time.svg"), &svg, true)?;
     let replans: Vec<f64> = full.iter().map(|r| r.replans as f64).collect();
@@ -302,10 +302,13 @@ fn write_outputs(
     let svg = exp_viz::chart::histogram(
         &format!("Re-plans per run ({headline})"),
         "re-plans",
+        "runs",
         &replans,
-        -0.5,
-        hi + 0.5,
-        (hi as usize + 1).max(1),
+        exp_viz::chart::Bins::Linear {
+            lo: -0.5,
+            hi: hi + 0.5,
+            n: (hi as usize + 1).max(1),
+        },
     );
     exp_viz::write_svg(&out.join("replans.svg"), &svg, true)?;
     write_ablation_plot(out, report, results)

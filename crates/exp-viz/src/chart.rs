@@ -83,33 +83,181 @@ pub fn bar_chart(
     s
 }
 
-/// Histogram of `samples` in `bins` equal bins over `[lo, hi]` (values outside are clamped
-/// into the end bins).
+/// How a histogram divides its range into bins.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Bins {
+    /// `n` bins of equal width over `[lo, hi]`.
+    Linear {
+        /// Left end of the first bin.
+        lo: f64,
+        /// Right end of the last bin.
+        hi: f64,
+        /// Number of bins (at least 1 is used).
+        n: usize,
+    },
+    /// `n` bins of equal width in `log10` over `[lo, hi]`, `0 < lo < hi`: for heavy-tailed
+    /// samples such as planning times, where equal bins put nearly everything in the first.
+    Log {
+        /// Left end of the first bin (positive).
+        lo: f64,
+        /// Right end of the last bin.
+        hi: f64,
+        /// Number of bins (at least 1 is used).
+        n: usize,
+    },
+}
+
+impl Bins {
+    /// Log bins over the range of the positive finite `samples`, `n` of them, widened to
+    /// whole powers of ten only as far as the samples reach (a range of one value gets a
+    /// decade around it).
+    #[must_use]
+    pub fn log_over(samples: &[f64], n: usize) -> Self {
+        let (lo, hi) = samples
+            .iter()
+            .copied()
+            .filter(|v| v.is_finite() && *v > 0.0)
+            .fold((f64::INFINITY, 0.0_f64), |(lo, hi), v| {
+                (lo.min(v), hi.max(v))
+            });
+        if !lo.is_finite() {
+            return Self::Log {
+                lo: 1.0,
+                hi: 10.0,
+                n,
+            };
+        }
+        let (lo, hi) = if hi > lo {
+            (lo, hi)
+        } else {
+            (lo / 10f64.sqrt(), lo * 10f64.sqrt())
+        };
+        Self::Log { lo, hi, n }
+    }
+
+    /// Number of bins.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        match *self {
+            Self::Linear { n, .. } | Self::Log { n, .. } => n.max(1),
+        }
+    }
+
+    /// Always false: a histogram has at least one bin.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// Where `v` falls along the axis, 0 at `lo` and 1 at `hi` (outside for values outside;
+    /// `None` for NaN and infinities, and for values not above 0 on a log axis, which are
+    /// counted in the first bin by [`Bins::index`]).
+    fn fraction(&self, v: f64) -> Option<f64> {
+        if !v.is_finite() {
+            return None;
+        }
+        match *self {
+            Self::Linear { lo, hi, .. } => Some((v - lo) / (hi - lo).max(1e-12)),
+            Self::Log { lo, hi, .. } => {
+                (v > 0.0 && lo > 0.0).then(|| (v / lo).log10() / (hi / lo).log10().max(1e-12))
+            }
+        }
+    }
+
+    /// The bin `v` is counted in: values outside the range go to the end bins, as do values
+    /// not above 0 on a log axis (to the first); `None` for NaN and infinities.
+    #[must_use]
+    pub fn index(&self, v: f64) -> Option<usize> {
+        if !v.is_finite() {
+            return None;
+        }
+        let n = self.len();
+        let f = self.fraction(v).unwrap_or(0.0);
+        Some(((f * n as f64).floor().clamp(0.0, n as f64 - 1.0)) as usize)
+    }
+
+    /// How many of `samples` fall in each bin ([`Bins::index`]).
+    #[must_use]
+    pub fn counts(&self, samples: &[f64]) -> Vec<usize> {
+        let mut counts = vec![0usize; self.len()];
+        for b in samples.iter().filter_map(|&v| self.index(v)) {
+            counts[b] += 1;
+        }
+        counts
+    }
+
+    /// The axis labels: value and position along the axis (0 to 1). For linear bins about
+    /// five round values (1, 2 or 5 times a power of ten apart); for log bins the powers of ten in range, with 2 and 5 times them when
+    /// the range spans fewer than three decades, and the ends when fewer than two fall in.
+    fn ticks(&self) -> Vec<(f64, f64)> {
+        match *self {
+            Self::Linear { lo, hi, .. } => {
+                // Round values, 1, 2 or 5 times a power of ten apart, about five of them.
+                let step = nice_step((hi - lo) / 5.0);
+                let first = (lo / step).ceil() as i64;
+                let last = (hi / step).floor() as i64;
+                (first..=last)
+                    .map(|k| {
+                        let v = k as f64 * step;
+                        (v, self.fraction(v).unwrap_or(0.0))
+                    })
+                    .collect()
+            }
+            Self::Log { lo, hi, .. } => {
+                let decades = (hi / lo).log10();
+                let steps: &[f64] = if decades < 3.0 {
+                    &[1.0, 2.0, 5.0]
+                } else {
+                    &[1.0]
+                };
+                let mut out = Vec::new();
+                let first = lo.log10().floor() as i32;
+                let last = hi.log10().ceil() as i32;
+                for e in first..=last {
+                    for m in steps {
+                        let v = m * 10f64.powi(e);
+                        if v >= lo * (1.0 - 1e-9) && v <= hi * (1.0 + 1e-9) {
+                            out.push((v, self.fraction(v).unwrap_or(0.0)));
+                        }
+                    }
+                }
+                if out.len() < 2 {
+                    out = vec![(lo, 0.0), (hi, 1.0)];
+                }
+                out
+            }
+        }
+    }
+}
+
+/// The smallest of 1, 2 and 5 times a power of ten not below `raw` (1 for a `raw` not
+/// above 0).
+fn nice_step(raw: f64) -> f64 {
+    if !(raw.is_finite() && raw > 0.0) {
+        return 1.0;
+    }
+    let p = 10f64.powf(raw.log10().floor());
+    [1.0, 2.0, 5.0, 10.0]
+        .into_iter()
+        .map(|m| m * p)
+        .find(|&v| v >= raw * (1.0 - 1e-9))
+        .unwrap_or(10.0 * p)
+}
+
+/// Histogram of `samples` over `bins`, its bars counting what `y_label` names (for example
+/// "plans" or "runs"). Values outside the range are counted in the end bins; NaN and
+/// infinities are left out.
 #[must_use]
-pub fn histogram(
-    title: &str,
-    x_label: &str,
-    samples: &[f64],
-    lo: f64,
-    hi: f64,
-    bins: usize,
-) -> String {
+pub fn histogram(title: &str, x_label: &str, y_label: &str, samples: &[f64], bins: Bins) -> String {
     let (w, h, left, bottom, top) = (640.0, 380.0, 70.0, 60.0, 40.0);
     let plot_w = w - left - 20.0;
     let plot_h = h - top - bottom;
-    let bins = bins.max(1);
-    let mut counts = vec![0usize; bins];
-    let width = (hi - lo).max(1e-12);
-    for &v in samples.iter().filter(|v| v.is_finite()) {
-        let b = (((v - lo) / width) * bins as f64)
-            .floor()
-            .clamp(0.0, bins as f64 - 1.0) as usize;
-        counts[b] += 1;
-    }
-    let cmax = counts.iter().copied().max().unwrap_or(0).max(1) as f64;
+    let counts = bins.counts(samples);
+    // The count axis in whole numbers: four gridlines a whole number apart.
+    let cmax = (counts.iter().copied().max().unwrap_or(0).max(1).div_ceil(4) * 4) as f64;
     let mut s = header(w, h, title);
-    axes(&mut s, left, top, plot_w, plot_h, cmax, "runs");
-    let bw = plot_w / bins as f64;
+    axes(&mut s, left, top, plot_w, plot_h, cmax, y_label);
+    let bw = plot_w / counts.len() as f64;
     for (i, &c) in counts.iter().enumerate() {
         let bh = c as f64 / cmax * plot_h;
         if c == 0 {
@@ -124,9 +272,8 @@ pub fn histogram(
             PALETTE[0]
         );
     }
-    for k in 0..=4 {
-        let v = lo + width * f64::from(k) / 4.0;
-        let x = left + plot_w * f64::from(k) / 4.0;
+    for (v, f) in bins.ticks() {
+        let x = left + plot_w * f;
         let _ = writeln!(
             s,
             "<text x=\"{x:.1}\" y=\"{:.1}\" {FONT} font-size=\"11\" text-anchor=\"middle\">{}</text>",
@@ -134,12 +281,16 @@ pub fn histogram(
             fmt_num(v)
         );
     }
+    let x_label = match bins {
+        Bins::Linear { .. } => x_label.to_owned(),
+        Bins::Log { .. } => format!("{x_label} (log scale)"),
+    };
     let _ = writeln!(
         s,
         "<text x=\"{:.1}\" y=\"{:.1}\" {FONT} font-size=\"12\" text-anchor=\"middle\">{}</text>",
         left + plot_w / 2.0,
         h - 14.0,
-        escape(x_label)
+        escape(&x_label)
     );
     s.push_str("</svg>\n");
     s
@@ -203,7 +354,9 @@ fn fmt_num(v: f64) -> String {
         format!("{v:.0}")
     } else if v.abs() >= 1.0 {
         format!("{v:.1}")
-    } else {
+    } else if v.abs() >= 0.01 || v == 0.0 {
         format!("{v:.2}")
+    } else {
+        format!("{v:.1e}")
     }
 }

@@ -1,0 +1,3 @@
+//! Integration tests of exp-viz.
+
+mod chart;
