@@ -53,16 +53,21 @@ pub enum SearchFailure {
         nodes: usize,
     },
     /// The search ran its maximum number of iterations (samples drawn).
-    #[error("the search ran {iterations} iterations without reaching the goal")]
+    #[error("the search ran {iterations} iterations without reaching the goal ({nodes} nodes)")]
     IterationLimit {
         /// Iterations run.
         iterations: u64,
+        /// Nodes in the tree: few against many iterations means that nearly every
+        /// extension tried was rejected (a start hemmed in by the furniture).
+        nodes: usize,
     },
     /// The deadline passed.
-    #[error("the deadline passed after {elapsed:?}")]
+    #[error("the deadline passed after {elapsed:?} ({nodes} nodes)")]
     Deadline {
         /// Time spent.
         elapsed: Duration,
+        /// Nodes in the tree.
+        nodes: usize,
     },
     /// The extender reported that no node can be extended any more (every edge tried).
     #[error("the tree cannot grow any further ({nodes} nodes, every extension tried)")]

@@ -499,7 +499,10 @@ pub struct Progress {
 /// struct Three;
 /// impl Termination for Three {
 ///     fn should_stop(&mut self, p: &Progress) -> Option<SearchFailure> {
-///         (p.iterations >= 3).then_some(SearchFailure::IterationLimit { iterations: p.iterations })
+///         (p.iterations >= 3).then_some(SearchFailure::IterationLimit {
+///             iterations: p.iterations,
+///             nodes: p.nodes,
+///         })
 ///     }
 /// }
 /// let p = Progress { nodes: 5, iterations: 3, elapsed: Duration::ZERO };
@@ -529,6 +532,7 @@ impl Termination for IterationLimit {
     fn should_stop(&mut self, p: &Progress) -> Option<SearchFailure> {
         (p.iterations >= self.0).then_some(SearchFailure::IterationLimit {
             iterations: p.iterations,
+            nodes: p.nodes,
         })
     }
 }
@@ -539,7 +543,10 @@ pub struct Deadline(pub Duration);
 
 impl Termination for Deadline {
     fn should_stop(&mut self, p: &Progress) -> Option<SearchFailure> {
-        (p.elapsed >= self.0).then_some(SearchFailure::Deadline { elapsed: p.elapsed })
+        (p.elapsed >= self.0).then_some(SearchFailure::Deadline {
+            elapsed: p.elapsed,
+            nodes: p.nodes,
+        })
     }
 }
 

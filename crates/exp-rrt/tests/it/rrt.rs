@@ -95,19 +95,27 @@ fn termination_conditions_are_typed() {
     let s = rrt.solve([1.0, 1.0], &mut rng_from_seed(2));
     assert_eq!(
         s.outcome,
-        Err(SearchFailure::IterationLimit { iterations: 10 })
+        Err(SearchFailure::IterationLimit {
+            iterations: 10,
+            nodes: s.tree.len()
+        })
     );
 
     let mut rrt = toy([20.0, 20.0]).with_termination(Deadline(Duration::from_millis(5)));
     let s = rrt.solve([1.0, 1.0], &mut rng_from_seed(2));
-    assert!(matches!(s.outcome, Err(SearchFailure::Deadline { .. })));
+    assert!(
+        matches!(s.outcome, Err(SearchFailure::Deadline { nodes, .. }) if nodes == s.tree.len())
+    );
 
     // A pair stops at whichever comes first.
     let mut rrt = toy([20.0, 20.0]).with_termination((NodeLimit(1_000_000), IterationLimit(7)));
     let s = rrt.solve([1.0, 1.0], &mut rng_from_seed(2));
     assert_eq!(
         s.outcome,
-        Err(SearchFailure::IterationLimit { iterations: 7 })
+        Err(SearchFailure::IterationLimit {
+            iterations: 7,
+            nodes: s.tree.len()
+        })
     );
 }
 
