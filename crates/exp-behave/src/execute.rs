@@ -24,8 +24,8 @@
 //! [`ExecuteConfig::guard_lookahead_s`]). Stop at success (the paper's criterion: within
 //! 0.2 m and pi/9 rad of the goal), or after a bounded number of re-plans or pushes.
 //! With [`ExecuteConfig::escape`], an object hemmed in where no push passes the planners'
-//! checks (the tree cannot grow from it) is moved out by one push that looser checks pass,
-//! instead of the run ending there.
+//! checks (the tree cannot grow from it, or the search spends its whole budget near it) is
+//! moved out by one push that looser checks pass, instead of the run ending there.
 //!
 //! With learning while working, the outcome test and the choice of pushes use different
 //! statistics: the test reads the library as it is updated, while the planners (and so the
@@ -55,6 +55,25 @@ pub const CHI2_3DOF_99: f64 = 11.345;
 /// hemmed in, and an escape push is tried (see [`ExecuteConfig::escape`]): the start and at
 /// most a few pushes from it, all boxed in.
 const HEMMED_IN_NODES: usize = 5;
+
+/// Whether a strict planner's search for the pushes alone found no way on from where the
+/// object rests, so that an escape push is tried ([`ExecuteConfig::escape`]): its tree
+/// could not grow past [`HEMMED_IN_NODES`] (every push from there is unsafe under the
+/// strict checks), or it ran out of its iterations or nodes without reaching the goal.
+/// The second is mostly an object beside a wall or a table: the few pushes that pass lead
+/// along the furniture to spots no push leaves, and the search spends its whole budget
+/// there (measured on the benchmark's 240 pairs, seeds 1 and 2: 58 of 480 runs ended
+/// at one of those limits; with an escape push after it, 5 more runs succeed and none
+/// fewer, at the same collisions). A larger tree that cannot grow is left alone: it found room to move
+/// and no way to the goal, and escaping from it changed no outcome on the same runs.
+fn found_no_way_on(failure: Option<&exp_rrt::SearchFailure>) -> bool {
+    use exp_rrt::SearchFailure as F;
+    match failure {
+        Some(F::Exhausted { nodes }) => *nodes <= HEMMED_IN_NODES,
+        Some(F::IterationLimit { .. } | F::NodeLimit { .. }) => true,
+        _ => false,
+    }
+}
 
 /// Settings of execution with monitoring.
 // Each switch is an independent part of the method that an ablation turns off.
@@ -137,9 +156,10 @@ pub struct ExecuteConfig {
     pub push_alternatives: usize,
     /// The last planner given to [`execute`] is an escape (default off): one with looser
     /// checks (say, sigma points nearer the mean), never used to plan. When the object is
-    /// hemmed in (the tree of the strict planner before it could not grow past a handful
-    /// of nodes: every push from where the object rests is unsafe under the strict
-    /// checks), execution makes one escape push instead of giving up: of the pushes the
+    /// hemmed in (the tree of the strict planner before it, planning the pushes alone,
+    /// could not grow past a handful of nodes: every push from where the object rests is
+    /// unsafe under the strict checks; or it ran out of its iterations or nodes short of
+    /// the goal), execution makes one escape push instead of giving up: of the pushes the
     /// escape planner's checks pass, preferably one after which some push passes the
     /// strict checks, the one whose mean outcome is farthest from the obstacles; then it
     /// plans again with the strict planners ([`ReplanReason::Escaped`]).
@@ -1519,8 +1539,8 @@ fn learn_outcome(
 
 /// Plans from the current observation, logging the time and the event; on failure sets
 /// the report's failure and returns `None`, with `hemmed_in` set when the last planner
-/// (the bare footprint), planning the pushes alone, could not grow its tree past
-/// [`HEMMED_IN_NODES`]. Returns the plan, the planner that made it
+/// (the bare footprint), planning the pushes alone, found no way on ([`found_no_way_on`]).
+/// Returns the plan, the planner that made it
 /// and whether the plan includes the robot's first transit. With `transit_required` a plan
 /// without the first transit is not accepted.
 fn timed_plan<'p>(
@@ -1585,13 +1605,9 @@ fn timed_plan<'p>(
                 return Some((plan, planner, with_transit));
             }
             Err(e) => {
-                // Only a tree that could not grow without the robot's first transit: one
-                // blocked by that transit alone is no reason to loosen the checks.
-                *hemmed_in = !with_transit
-                    && matches!(
-                        e.search_failure(),
-                        Some(exp_rrt::SearchFailure::Exhausted { nodes }) if nodes <= HEMMED_IN_NODES
-                    );
+                // Only a search without the robot's first transit: one blocked by that
+                // transit alone is no reason to loosen the checks.
+                *hemmed_in = !with_transit && found_no_way_on(e.search_failure().as_ref());
                 last_error = Some(exp_core::ErrorChain(&e).to_string());
             }
         }

@@ -275,6 +275,50 @@ fn an_object_hemmed_in_a_narrow_passage_is_moved_on_by_escape_pushes() {
     assert_eq!(out.collisions, 0, "{:?}", out.collision_events);
 }
 
+#[test]
+fn a_search_out_of_budget_where_the_object_rests_is_followed_by_an_escape_push() {
+    use exp_behave::execute::{Event, Failure};
+    use exp_lab::run::{RunOptions, run};
+    let (spec, library) = small_chair_library();
+    // The chair in the open, 1.5 m from a wall ahead; every search is cut off after one
+    // sample, before it can reach the goal or try every push from the start. A search that
+    // runs out of its budget from where the object rests found no way on, as one whose
+    // tree cannot grow: an escape push moves the object instead of the run ending.
+    let room = map("[[obstacles]]\nkind = \"box\"\ncenter = [4.0, 3.0]\nsize = [0.2, 4.0]\n");
+    let start: Se2<Global, Object> = Se2::new(2.0, 3.0, 0.0).unwrap();
+    let goal: Se2<Global, Object> = Se2::new(7.0, 3.0, 0.0).unwrap();
+    let mut opts = RunOptions {
+        seed: 5,
+        escape_sigma: None,
+        ..RunOptions::default()
+    };
+    opts.planner.max_iterations = Some(1);
+    opts.execute.max_replans = 3;
+    let mut lib = library.clone();
+    let out = run(&spec, &mut lib, &room, start, goal, &opts).unwrap();
+    assert_eq!(out.report.pushes, 0, "{:?}", out.report);
+    assert!(
+        matches!(&out.report.failure, Some(Failure::NoPlan { reason }) if reason.contains("1 iterations")),
+        "{:?}",
+        out.report.failure
+    );
+
+    let with_escape = RunOptions {
+        escape_sigma: RunOptions::default().escape_sigma,
+        ..opts
+    };
+    let mut lib = library.clone();
+    let out = run(&spec, &mut lib, &room, start, goal, &with_escape).unwrap();
+    let escapes = out
+        .report
+        .events
+        .iter()
+        .filter(|e| matches!(e, Event::Pushed { escape: true, .. }))
+        .count();
+    assert!(escapes >= 1, "{:?}", out.report);
+    assert_eq!(out.collisions, 0, "{:?}", out.collision_events);
+}
+
 /// The simulated robot (its velocity servo lags and limits acceleration in its own frame)
 /// follows a straight transit segment that turns it through 1 rad: turning on the spot
 /// first, it stays within a centimetre of the segment; turning while it drives, its
