@@ -24,8 +24,9 @@
 //! [`ExecuteConfig::guard_lookahead_s`]). Stop at success (the paper's criterion: within
 //! 0.2 m and pi/9 rad of the goal), or after a bounded number of re-plans or pushes.
 //! With [`ExecuteConfig::escape`], an object hemmed in where no push passes the planners'
-//! checks (the tree cannot grow from it, or the search spends its whole budget near it) is
-//! moved out by one push that looser checks pass, instead of the run ending there.
+//! checks (the tree cannot grow from it, or the search runs out of its iteration or node
+//! limit) is moved out by one push that looser checks pass, instead of the run ending
+//! there.
 //!
 //! With learning while working, the outcome test and the choice of pushes use different
 //! statistics: the test reads the library as it is updated, while the planners (and so the
@@ -59,8 +60,10 @@ const HEMMED_IN_NODES: usize = 5;
 /// Whether a strict planner's search for the pushes alone found no way on from where the
 /// object rests, so that an escape push is tried ([`ExecuteConfig::escape`]): its tree
 /// could not grow past [`HEMMED_IN_NODES`] (every push from there is unsafe under the
-/// strict checks), or it ran out of its iterations or nodes without reaching the goal.
-/// The second is mostly an object beside a wall or a table: the few pushes that pass lead
+/// strict checks), or it ran out of its iterations or nodes without reaching the goal,
+/// however large its tree (a deadline is not counted: it says more about the machine).
+/// The second is not checked to be local, but on the benchmark it is mostly an object
+/// beside a wall or a table: the few pushes that pass lead
 /// along the furniture to spots no push leaves, and the search spends its whole budget
 /// there (measured on the benchmark's 240 pairs, seeds 1 and 2: 58 of 480 runs ended
 /// at one of those limits; with an escape push after it, 5 more runs succeed and none
@@ -158,8 +161,8 @@ pub struct ExecuteConfig {
     /// checks (say, sigma points nearer the mean), never used to plan. When the object is
     /// hemmed in (the tree of the strict planner before it, planning the pushes alone,
     /// could not grow past a handful of nodes: every push from where the object rests is
-    /// unsafe under the strict checks; or it ran out of its iterations or nodes short of
-    /// the goal), execution makes one escape push instead of giving up: of the pushes the
+    /// unsafe under the strict checks; or it ran out of its iteration or node limit short
+    /// of the goal, wherever its tree went), execution makes one escape push instead of giving up: of the pushes the
     /// escape planner's checks pass, preferably one after which some push passes the
     /// strict checks, the one whose mean outcome is farthest from the obstacles; then it
     /// plans again with the strict planners ([`ReplanReason::Escaped`]).
@@ -582,7 +585,7 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             Some((last, rest)) if cfg.escape && !rest.is_empty() => (rest, Some(*last)),
             _ => (planners, None),
         };
-        let mut hemmed_in = false;
+        let mut no_way_on = false;
         let Some((plan, planner, with_transit)) = timed_plan(
             strict,
             &obs,
@@ -590,9 +593,9 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             transit_required,
             rng,
             &mut report,
-            &mut hemmed_in,
+            &mut no_way_on,
         ) else {
-            let Some(escape) = escape.filter(|_| hemmed_in && cfg.monitor) else {
+            let Some(escape) = escape.filter(|_| no_way_on && cfg.monitor) else {
                 break;
             };
             if report.pushes >= cfg.max_pushes {
@@ -1538,7 +1541,7 @@ fn learn_outcome(
 }
 
 /// Plans from the current observation, logging the time and the event; on failure sets
-/// the report's failure and returns `None`, with `hemmed_in` set when the last planner
+/// the report's failure and returns `None`, with `no_way_on` set when the last planner
 /// (the bare footprint), planning the pushes alone, found no way on ([`found_no_way_on`]).
 /// Returns the plan, the planner that made it
 /// and whether the plan includes the robot's first transit. With `transit_required` a plan
@@ -1550,12 +1553,12 @@ fn timed_plan<'p>(
     transit_required: bool,
     rng: &mut DetRng,
     report: &mut ExecutionReport,
-    hemmed_in: &mut bool,
+    no_way_on: &mut bool,
 ) -> Option<(Plan, &'p ExpRrtPlanner, bool)> {
     let started = Instant::now();
     let mut last_error = None;
     for (index, planner) in planners.iter().enumerate() {
-        *hemmed_in = false;
+        *no_way_on = false;
         let attempt = Instant::now();
         // A robot still touching the object is no valid transit start; execution plans
         // the first transit itself then.
@@ -1607,7 +1610,7 @@ fn timed_plan<'p>(
             Err(e) => {
                 // Only a search without the robot's first transit: one blocked by that
                 // transit alone is no reason to loosen the checks.
-                *hemmed_in = !with_transit && found_no_way_on(e.search_failure().as_ref());
+                *no_way_on = !with_transit && found_no_way_on(e.search_failure().as_ref());
                 last_error = Some(exp_core::ErrorChain(&e).to_string());
             }
         }

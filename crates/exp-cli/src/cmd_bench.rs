@@ -298,7 +298,8 @@ fn write_outputs(
     );
     exp_viz::write_svg(&out.join("plan_time.svg"), &svg, true)?;
     let replans: Vec<f64> = full.iter().map(|r| r.replans as f64).collect();
-    let hi = replans.iter().copied().fold(1.0, f64::max);
+    // At least 0..=4 on the axis, so that it is labelled in whole re-plans.
+    let hi = replans.iter().copied().fold(4.0, f64::max);
     let svg = exp_viz::chart::histogram(
         &format!("Re-plans per run ({headline})"),
         "re-plans",

@@ -50,7 +50,8 @@ pub enum Variant {
     /// (see [`RunOptions::planner`]).
     NoOutcomeFloor,
     /// No escape pushes: a run whose object is hemmed in (no push passes the planners'
-    /// checks from where it rests) ends there (see [`RunOptions::escape_sigma`]).
+    /// checks from where it rests, or their search runs out of its iteration or node
+    /// limit) ends there (see [`RunOptions::escape_sigma`]).
     NoEscape,
     /// The paper's uniform sampling: no guide along the free-space route to the goal, for
     /// the push trees or the robot's transit trees (see [`exp_rrt::ExpRrtConfig::guide`]

@@ -28,8 +28,8 @@ pub struct RunOptions {
     /// quickly, the narrower clearance takes over.
     pub wide_max_nodes: usize,
     /// Sigma points of the escape checks, used only when the object is hemmed in (no push
-    /// from where it rests passes the planners' checks, or the search runs out of its
-    /// budget near it; see [`ExecuteConfig::escape`]);
+    /// from where it rests passes the planners' checks, or their search runs out of its
+    /// iteration or node limit; see [`ExecuteConfig::escape`]);
     /// `None`: no escapes, the run ends there. Default: the unscented transform's usual
     /// points (`kappa = 0`, at sqrt(3) standard deviations, not `planner.sigma`'s 3) of the
     /// learned outcome widened by the monitoring floor as in `planner`, with the bare

@@ -108,9 +108,8 @@ pub enum Bins {
 }
 
 impl Bins {
-    /// Log bins over the range of the positive finite `samples`, `n` of them, widened to
-    /// whole powers of ten only as far as the samples reach (a range of one value gets a
-    /// decade around it).
+    /// `n` log bins from the smallest to the largest positive finite sample (one value
+    /// gets the decade around it; no positive sample, `[1, 10]`).
     #[must_use]
     pub fn log_over(samples: &[f64], n: usize) -> Self {
         let (lo, hi) = samples
@@ -130,7 +129,13 @@ impl Bins {
         let (lo, hi) = if hi > lo {
             (lo, hi)
         } else {
-            (lo / 10f64.sqrt(), lo * 10f64.sqrt())
+            let (a, b) = (lo / 10f64.sqrt(), lo * 10f64.sqrt());
+            // At the ends of the floating-point range, a decade may not fit.
+            if a > 0.0 && b.is_finite() {
+                (a, b)
+            } else {
+                (lo, lo)
+            }
         };
         Self::Log { lo, hi, n }
     }
@@ -159,7 +164,9 @@ impl Bins {
         match *self {
             Self::Linear { lo, hi, .. } => Some((v - lo) / (hi - lo).max(1e-12)),
             Self::Log { lo, hi, .. } => {
-                (v > 0.0 && lo > 0.0).then(|| (v / lo).log10() / (hi / lo).log10().max(1e-12))
+                // Differences of logarithms: a ratio hi / lo may overflow.
+                (v > 0.0 && lo > 0.0)
+                    .then(|| (v.log10() - lo.log10()) / (hi.log10() - lo.log10()).max(1e-12))
             }
         }
     }
@@ -186,52 +193,78 @@ impl Bins {
         counts
     }
 
-    /// The axis labels: value and position along the axis (0 to 1). For linear bins about
-    /// five round values (1, 2 or 5 times a power of ten apart); for log bins the powers of ten in range, with 2 and 5 times them when
-    /// the range spans fewer than three decades, and the ends when fewer than two fall in.
-    fn ticks(&self) -> Vec<(f64, f64)> {
+    /// The axis labels: text and position along the axis (0 to 1). For linear bins about
+    /// five round values (1, 2 or 5 times a power of ten apart), written to the step's
+    /// decimals; for log bins the powers of ten in range (every few on a range of many
+    /// decades), with 2 and 5 times them when the range spans fewer than three decades.
+    /// A range that yields fewer than two, or is degenerate (not finite, empty, not
+    /// positive on a log axis), is labelled at its ends.
+    fn ticks(&self) -> Vec<(String, f64)> {
+        let ends = |lo: f64, hi: f64| vec![(fmt_num(lo), 0.0), (fmt_num(hi), 1.0)];
+        let mut out = Vec::new();
         match *self {
             Self::Linear { lo, hi, .. } => {
-                // Round values, 1, 2 or 5 times a power of ten apart, about five of them.
                 let step = nice_step((hi - lo) / 5.0);
-                let first = (lo / step).ceil() as i64;
-                let last = (hi / step).floor() as i64;
-                (first..=last)
-                    .map(|k| {
-                        let v = k as f64 * step;
-                        (v, self.fraction(v).unwrap_or(0.0))
-                    })
-                    .collect()
+                if !(lo.is_finite() && hi.is_finite() && hi > lo && step > 0.0) {
+                    return ends(lo, hi);
+                }
+                // A relative slack, so that 0.3 / 0.1 = 2.9999999999999996 keeps its tick.
+                let first = (lo / step - 1e-9).ceil();
+                let last = (hi / step + 1e-9).floor();
+                if !(first.is_finite() && last.is_finite()) || last - first > MAX_TICKS {
+                    return ends(lo, hi);
+                }
+                let decimals = (-step.log10().floor()).max(0.0) as usize;
+                let mut k = first;
+                while k <= last {
+                    // + 0.0: no "-0" label.
+                    let v = k * step + 0.0;
+                    out.push((format!("{v:.decimals$}"), self.fraction(v).unwrap_or(0.0)));
+                    k += 1.0;
+                }
             }
             Self::Log { lo, hi, .. } => {
-                let decades = (hi / lo).log10();
-                let steps: &[f64] = if decades < 3.0 {
+                if !(lo > 0.0 && hi.is_finite() && hi > lo) {
+                    return ends(lo, hi);
+                }
+                let steps: &[f64] = if (hi / lo).log10() < 3.0 {
                     &[1.0, 2.0, 5.0]
                 } else {
                     &[1.0]
                 };
-                let mut out = Vec::new();
-                let first = lo.log10().floor() as i32;
-                let last = hi.log10().ceil() as i32;
-                for e in first..=last {
+                let first = lo.log10().floor().max(-323.0) as i32;
+                let last = hi.log10().ceil().min(308.0) as i32;
+                // Every `stride`-th decade, so that no more than MAX_TICKS are placed.
+                let stride = ((f64::from(last - first) / MAX_TICKS).ceil() as i32).max(1);
+                for e in (first..=last).step_by(stride as usize) {
                     for m in steps {
                         let v = m * 10f64.powi(e);
                         if v >= lo * (1.0 - 1e-9) && v <= hi * (1.0 + 1e-9) {
-                            out.push((v, self.fraction(v).unwrap_or(0.0)));
+                            let text = if (-4..=6).contains(&e) {
+                                let decimals = usize::try_from(-e).unwrap_or(0);
+                                format!("{v:.decimals$}")
+                            } else {
+                                format!("{m:.0}e{e}")
+                            };
+                            out.push((text, self.fraction(v).unwrap_or(0.0)));
                         }
                     }
                 }
-                if out.len() < 2 {
-                    out = vec![(lo, 0.0), (hi, 1.0)];
-                }
-                out
             }
         }
+        if out.len() < 2 {
+            let (Self::Linear { lo, hi, .. } | Self::Log { lo, hi, .. }) = *self;
+            return ends(lo, hi);
+        }
+        out
     }
 }
 
+/// Most ticks [`Bins::ticks`] places along an axis.
+const MAX_TICKS: f64 = 40.0;
+
 /// The smallest of 1, 2 and 5 times a power of ten not below `raw` (1 for a `raw` not
-/// above 0).
+/// above 0 or not finite; 0 where `raw` is too small for a power of ten).
 fn nice_step(raw: f64) -> f64 {
     if !(raw.is_finite() && raw > 0.0) {
         return 1.0;
@@ -272,13 +305,13 @@ pub fn histogram(title: &str, x_label: &str, y_label: &str, samples: &[f64], bin
             PALETTE[0]
         );
     }
-    for (v, f) in bins.ticks() {
+    for (text, f) in bins.ticks() {
         let x = left + plot_w * f;
         let _ = writeln!(
             s,
             "<text x=\"{x:.1}\" y=\"{:.1}\" {FONT} font-size=\"11\" text-anchor=\"middle\">{}</text>",
             top + plot_h + 16.0,
-            fmt_num(v)
+            escape(&text)
         );
     }
     let x_label = match bins {

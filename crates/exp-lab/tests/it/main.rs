@@ -317,6 +317,13 @@ fn a_search_out_of_budget_where_the_object_rests_is_followed_by_an_escape_push()
         .count();
     assert!(escapes >= 1, "{:?}", out.report);
     assert_eq!(out.collisions, 0, "{:?}", out.collision_events);
+    // Every escape is followed by a re-plan, and the re-plan limit still ends the run.
+    assert!(out.report.replans <= 3 + 1, "{:?}", out.report);
+    assert!(
+        !out.report.success && out.report.failure.is_some(),
+        "{:?}",
+        out.report
+    );
 }
 
 /// The simulated robot (its velocity servo lags and limits acceleration in its own frame)

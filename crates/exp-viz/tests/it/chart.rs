@@ -128,11 +128,18 @@ fn a_range_of_one_value_gets_a_decade() {
     assert_eq!((lo, hi), (1.0, 10.0));
 }
 
+/// The x-axis labels of a histogram's SVG (those below the plot, at y = 336).
+fn x_labels(svg: &str) -> Vec<String> {
+    svg.lines()
+        .filter(|l| l.contains("y=\"336.0\""))
+        .filter_map(|l| Some(l.split('>').nth(1)?.split('<').next()?.to_owned()))
+        .collect()
+}
+
 #[test]
 fn counts_and_whole_numbers_are_labelled_as_whole_numbers() {
-    // Re-plans per run: bins centred on 0..=4. The x labels are the whole numbers, the
-    // count axis has whole-number gridlines.
-    let replans = [0.0, 1.0, 1.0, 4.0];
+    // Re-plans per run: bins centred on 0..=4. The x labels are the whole numbers.
+    let replans = [0.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 4.0];
     let svg = histogram(
         "Re-plans",
         "re-plans",
@@ -144,14 +151,16 @@ fn counts_and_whole_numbers_are_labelled_as_whole_numbers() {
             n: 5,
         },
     );
-    for k in 0..=4 {
-        assert!(svg.contains(&format!(">{k}</text>")), "label {k}");
+    assert_eq!(x_labels(&svg), ["0", "1", "2", "3", "4"], "{svg}");
+    // The count axis: whole numbers, four gridlines (the highest bar is 6: up to 8).
+    for k in ["0", "2", "4", "6", "8"] {
+        assert!(
+            svg.contains(&format!("text-anchor=\"end\">{k}</text>")),
+            "{k}: {svg}"
+        );
     }
-    assert!(
-        !svg.contains(".5</text>") && !svg.contains(">0.75<"),
-        "{svg}"
-    );
-    // Wide ranges get round steps.
+    // Wide ranges get round steps; short ones the step's decimals, the end 0.3 included
+    // (0.3 / 0.1 is 2.9999999999999996).
     let svg = histogram(
         "r",
         "x",
@@ -163,8 +172,103 @@ fn counts_and_whole_numbers_are_labelled_as_whole_numbers() {
             n: 61,
         },
     );
-    for v in ["0", "20", "40", "60"] {
-        assert!(svg.contains(&format!(">{v}</text>")), "label {v}");
+    assert_eq!(x_labels(&svg), ["0", "20", "40", "60"]);
+    let svg = histogram(
+        "r",
+        "x",
+        "runs",
+        &[0.1],
+        Bins::Linear {
+            lo: 0.0,
+            hi: 0.3,
+            n: 3,
+        },
+    );
+    assert_eq!(x_labels(&svg), ["0.0", "0.1", "0.2", "0.3"]);
+    let svg = histogram(
+        "r",
+        "x",
+        "runs",
+        &[100.5],
+        Bins::Linear {
+            lo: 100.0,
+            hi: 101.0,
+            n: 4,
+        },
+    );
+    assert_eq!(
+        x_labels(&svg),
+        ["100.0", "100.2", "100.4", "100.6", "100.8", "101.0"]
+    );
+    // Log ticks at powers of ten, written without trailing zeros.
+    let svg = histogram(
+        "t",
+        "ms",
+        "plans",
+        &[0.05, 2000.0],
+        Bins::Log {
+            lo: 0.05,
+            hi: 2000.0,
+            n: 20,
+        },
+    );
+    assert_eq!(x_labels(&svg), ["0.1", "1", "10", "100", "1000"]);
+}
+
+#[test]
+fn degenerate_ranges_are_labelled_at_their_ends_and_drawn() {
+    let cases = [
+        Bins::Log {
+            lo: 0.0,
+            hi: 10.0,
+            n: 5,
+        },
+        Bins::Log {
+            lo: 1.0,
+            hi: f64::INFINITY,
+            n: 5,
+        },
+        Bins::Log {
+            lo: 5e-324,
+            hi: 1e308,
+            n: 5,
+        },
+        Bins::Log {
+            lo: 10.0,
+            hi: 1.0,
+            n: 5,
+        },
+        Bins::Linear {
+            lo: 0.0,
+            hi: f64::INFINITY,
+            n: 5,
+        },
+        Bins::Linear {
+            lo: -1e308,
+            hi: 1e308,
+            n: 5,
+        },
+        Bins::Linear {
+            lo: 0.0,
+            hi: 1e-320,
+            n: 5,
+        },
+        Bins::Linear {
+            lo: 1.0,
+            hi: 1.0,
+            n: 5,
+        },
+        Bins::Linear {
+            lo: f64::NAN,
+            hi: 1.0,
+            n: 5,
+        },
+        Bins::log_over(&[5e-324], 5),
+        Bins::log_over(&[1e308], 5),
+    ];
+    for bins in cases {
+        let svg = histogram("t", "x", "n", &[1.0, 5e-324, 1e308, f64::NAN], bins);
+        let labels = x_labels(&svg);
+        assert!((2..=90).contains(&labels.len()), "{bins:?}: {labels:?}");
     }
-    assert!(!svg.contains(">15.1<"));
 }
