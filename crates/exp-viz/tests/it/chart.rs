@@ -161,45 +161,20 @@ fn counts_and_whole_numbers_are_labelled_as_whole_numbers() {
     }
     // Wide ranges get round steps; short ones the step's decimals, the end 0.3 included
     // (0.3 / 0.1 is 2.9999999999999996).
-    let svg = histogram(
-        "r",
-        "x",
-        "runs",
-        &[3.0],
-        Bins::Linear {
-            lo: -0.5,
-            hi: 60.5,
-            n: 61,
-        },
-    );
-    assert_eq!(x_labels(&svg), ["0", "20", "40", "60"]);
-    let svg = histogram(
-        "r",
-        "x",
-        "runs",
-        &[0.1],
-        Bins::Linear {
-            lo: 0.0,
-            hi: 0.3,
-            n: 3,
-        },
-    );
-    assert_eq!(x_labels(&svg), ["0.0", "0.1", "0.2", "0.3"]);
-    let svg = histogram(
-        "r",
-        "x",
-        "runs",
-        &[100.5],
-        Bins::Linear {
-            lo: 100.0,
-            hi: 101.0,
-            n: 4,
-        },
-    );
-    assert_eq!(
-        x_labels(&svg),
-        ["100.0", "100.2", "100.4", "100.6", "100.8", "101.0"]
-    );
+    let cases: [(f64, f64, usize, &[&str]); 3] = [
+        (-0.5, 60.5, 61, &["0", "20", "40", "60"]),
+        (0.0, 0.3, 3, &["0.0", "0.1", "0.2", "0.3"]),
+        (
+            100.0,
+            101.0,
+            4,
+            &["100.0", "100.2", "100.4", "100.6", "100.8", "101.0"],
+        ),
+    ];
+    for (lo, hi, n, expected) in cases {
+        let svg = histogram("r", "x", "runs", &[lo], Bins::Linear { lo, hi, n });
+        assert_eq!(x_labels(&svg), expected, "[{lo}, {hi}]");
+    }
     // Log ticks at powers of ten, written without trailing zeros.
     let svg = histogram(
         "t",
