@@ -27,6 +27,30 @@ enum BenchCommand {
     ///
     /// Example (full run): `exp bench eval --trials 10 --jobs 2 --out bench-out`
     Eval(EvalArgs),
+    /// Compare two `bench eval` runs trial by trial: both sides' figures over the trials
+    /// they share, and the runs won, lost and changed (the runs must share the seed, so
+    /// that each trial is the same problem in the same world).
+    ///
+    /// Example: `exp bench compare before/ after/`, or two configurations of one run:
+    /// `exp bench compare out/ out/ --base-variant full --variant no-escape`
+    Compare(CompareArgs),
+}
+
+#[derive(Debug, Args)]
+struct CompareArgs {
+    /// The base run: its results.json, or the `--out` directory holding it.
+    base: PathBuf,
+    /// The run compared with it.
+    new: PathBuf,
+    /// The configuration compared in the new run.
+    #[arg(long, default_value = "full")]
+    variant: String,
+    /// The configuration compared in the base run (default: `--variant`).
+    #[arg(long)]
+    base_variant: Option<String>,
+    /// Print the comparison as JSON on stdout.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Debug, Args)]
@@ -127,7 +151,25 @@ fn load_maps(dir: &Path) -> anyhow::Result<Vec<Map>> {
 pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     match a.command {
         BenchCommand::Eval(e) => eval(&e),
+        BenchCommand::Compare(c) => compare(&c),
     }
+}
+
+fn compare(a: &CompareArgs) -> anyhow::Result<()> {
+    let new_variant = parse_variant(&a.variant)?;
+    let base_variant = a
+        .base_variant
+        .as_deref()
+        .map_or(Ok(new_variant), parse_variant)?;
+    let base = exp_lab::compare::load_runs(&a.base)?;
+    let new = exp_lab::compare::load_runs(&a.new)?;
+    let c = exp_lab::compare::compare(&base, base_variant, &new, new_variant)?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&c)?);
+    } else {
+        print!("{}", exp_lab::compare::markdown(&c));
+    }
+    Ok(())
 }
 
 fn eval(a: &EvalArgs) -> anyhow::Result<()> {

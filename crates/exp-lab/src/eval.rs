@@ -20,13 +20,13 @@ use exp_core::{Library, Map};
 use exp_rrt::problems::{Problem, ProblemSpec, draw_problems};
 use exp_sim::ObjectSpec;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Deserializer, Serialize};
 
 use crate::error::Result;
 use crate::run::{RunOptions, run};
 
 /// A configuration of the method, full or with a part switched off.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Variant {
     /// The method as [`RunOptions::default`] sets it: sigma-point checks (widened by the
@@ -176,8 +176,14 @@ pub struct Subject {
     pub library: Library,
 }
 
-/// One trial's result.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// JSON writes a NaN as `null`: read it back as NaN.
+fn nan_from_null<'de, D: Deserializer<'de>>(d: D) -> std::result::Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+/// One trial's result (`results.json`'s `runs`; [`crate::compare::load_runs`] reads them
+/// back).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrialResult {
     /// Object name.
     pub object: String,
@@ -206,18 +212,22 @@ pub struct TrialResult {
     /// Whether the first plan was found.
     pub first_plan_found: bool,
     /// Time of the first plan, milliseconds.
+    #[serde(deserialize_with = "nan_from_null")]
     pub first_plan_ms: f64,
     /// Every plan's time, milliseconds.
     pub plan_times_ms: Vec<f64>,
     /// Exp-RRT nodes of the first plan.
     pub first_plan_nodes: usize,
     /// Distance to the goal at the end, metres.
+    #[serde(deserialize_with = "nan_from_null")]
     pub final_dist_m: f64,
     /// Orientation error at the end, radians.
+    #[serde(deserialize_with = "nan_from_null")]
     pub final_yaw_rad: f64,
     /// Failure reason, if any.
     pub failure: Option<String>,
     /// Simulated seconds.
+    #[serde(deserialize_with = "nan_from_null")]
     pub sim_secs: f64,
     /// The object's pose at the end `[x, y, yaw]`.
     pub final_object: [f64; 3],

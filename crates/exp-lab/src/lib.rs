@@ -14,6 +14,7 @@
 //! The planner here still knows the object only through its library: the simulator is
 //! just the world the robot acts in.
 
+pub mod compare;
 pub mod demo;
 mod error;
 pub mod eval;

@@ -309,6 +309,60 @@ fn bench_eval_smoke_has_the_report_shape_and_no_collisions() {
             && log.contains("exp-rrt_full")
             && log.contains("runs per planner")
     );
+
+    bench_compare_pairs_the_trials(&out_dir, &v);
+}
+
+/// `exp bench compare` on the smoke run `v` written to `out_dir`.
+fn bench_compare_pairs_the_trials(out_dir: &std::path::Path, v: &serde_json::Value) {
+    // `bench compare`: a run against itself changes nothing; two configurations of one
+    // run pair every trial, and the runs won less those lost are the successes gained.
+    let compare = |extra: &[&str]| {
+        let out = exp()
+            .args(["bench", "compare"])
+            .arg(out_dir)
+            .arg(out_dir.join("results.json"))
+            .args(extra)
+            .arg("--json")
+            .output()
+            .expect("run exp bench compare");
+        success_json(&out)
+    };
+    let same = compare(&[]);
+    assert_eq!(same["paired"], 2, "{same}");
+    for key in ["won", "lost", "changed", "only_in_base", "only_in_new"] {
+        assert_eq!(same[key], serde_json::json!([]), "{key}: {same}");
+    }
+    let two = compare(&["--base-variant", "full", "--variant", "no-sigma"]);
+    assert_eq!(two["paired"], 2, "{two}");
+    let rate = |variant: &str| {
+        v["by_variant"][variant]["success_rate"]
+            .as_f64()
+            .expect("rate")
+    };
+    let count = |key: &str| two[key].as_array().expect("array").len() as f64;
+    let gained = (rate("no-sigma") - rate("full")) * 2.0;
+    assert!(
+        (count("won") - count("lost") - gained).abs() < 1e-9,
+        "{two}"
+    );
+    assert_eq!(
+        two["new"]["collisions"],
+        v["by_variant"]["no-sigma"]["collisions"]
+    );
+    // Anything but a results.json is refused, by name.
+    let out = exp()
+        .args(["bench", "compare"])
+        .arg(out_dir)
+        .arg(out_dir.join("results.md"))
+        .output()
+        .expect("run exp bench compare");
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("is not an `exp bench eval` results.json"),
+        "{err}"
+    );
 }
 
 /// The benchmark learns each object's library from the seed and the object's name, not its

@@ -1,0 +1,399 @@
+//! Comparing two benchmark runs trial by trial (`exp bench compare`).
+//!
+//! The benchmark is deterministic per seed, and every trial is keyed by its object, map
+//! and trial index (see [`crate::eval::world_seed`]), so two configurations run on the
+//! same seed solve the same problems in the same worlds. Success rates alone hide how
+//! much moved: on 240 pairs, nearby configurations move success by a few runs either way
+//! while outcomes turn both ways underneath. [`compare`] pairs the trials and counts the
+//! runs won, lost and changed, and the contacts gained and lost.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::eval::{Summary, TrialResult, Variant, summarize};
+
+/// A trial's key: object, map, trial index.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub struct TrialKey {
+    /// Object name.
+    pub object: String,
+    /// Map name.
+    pub map: String,
+    /// Trial index within the map.
+    pub trial: usize,
+}
+
+impl TrialKey {
+    fn of(r: &TrialResult) -> Self {
+        Self {
+            object: r.object.clone(),
+            map: r.map.clone(),
+            trial: r.trial,
+        }
+    }
+}
+
+impl std::fmt::Display for TrialKey {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} in {}, trial {}", self.object, self.map, self.trial)
+    }
+}
+
+/// Two runs' trials, paired.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Comparison {
+    /// The configuration compared on the base side.
+    pub base_variant: Variant,
+    /// The configuration compared on the new side.
+    pub new_variant: Variant,
+    /// Trials found on both sides (the summaries and counts below are over these).
+    pub paired: usize,
+    /// Trials of the base's configuration with no partner in the new run.
+    pub only_in_base: Vec<TrialKey>,
+    /// Trials of the new run's configuration with no partner in the base.
+    pub only_in_new: Vec<TrialKey>,
+    /// The base over the paired trials.
+    pub base: Summary,
+    /// The new run over the paired trials.
+    pub new: Summary,
+    /// Trials that succeed in the new run and not in the base.
+    pub won: Vec<TrialKey>,
+    /// Trials that succeed in the base and not in the new run.
+    pub lost: Vec<TrialKey>,
+    /// Trials whose runs differ in anything but time: success, pushes (tracking and
+    /// guarded ones too), re-plans and their reasons, contacts, the failure, or the
+    /// object's final pose.
+    pub changed: Vec<TrialKey>,
+    /// Trials with contacts in the new run and none in the base.
+    pub collided: Vec<TrialKey>,
+    /// Trials with contacts in the base and none in the new run.
+    pub collision_free: Vec<TrialKey>,
+}
+
+/// The trials of `variant` in `runs` by key.
+fn index<'a>(
+    runs: &'a [TrialResult],
+    variant: Variant,
+    side: &str,
+) -> Result<BTreeMap<TrialKey, &'a TrialResult>> {
+    let mut m = BTreeMap::new();
+    for r in runs.iter().filter(|r| r.variant == variant) {
+        if m.insert(TrialKey::of(r), r).is_some() {
+            return Err(Error::Config {
+                reason: format!(
+                    "the {side} run holds {} twice for `{}`",
+                    TrialKey::of(r),
+                    variant.name()
+                ),
+            });
+        }
+    }
+    Ok(m)
+}
+
+/// Whether two runs of one trial differ in their outcome (not in their times).
+fn differs(a: &TrialResult, b: &TrialResult) -> bool {
+    a.success != b.success
+        || a.pushes != b.pushes
+        || a.tracking_pushes != b.tracking_pushes
+        || a.guarded_pushes != b.guarded_pushes
+        || a.replans != b.replans
+        || a.replan_reasons != b.replan_reasons
+        || a.collisions != b.collisions
+        || a.failure != b.failure
+        || a.final_object != b.final_object
+}
+
+/// Pairs the trials of `base_variant` in `base` with those of `new_variant` in `new` by
+/// object, map and trial index, and counts what changed.
+///
+/// # Errors
+///
+/// [`Error::Config`] when a paired trial's problem differs between the two (its start,
+/// goal or world seed: the runs used other seeds or another draw of problems, and
+/// comparing them trial by trial means nothing), when a side holds the same trial twice,
+/// or when no trial pairs up.
+pub fn compare(
+    base: &[TrialResult],
+    base_variant: Variant,
+    new: &[TrialResult],
+    new_variant: Variant,
+) -> Result<Comparison> {
+    let b = index(base, base_variant, "base")?;
+    let n = index(new, new_variant, "new")?;
+    let mut pairs = Vec::new();
+    for (k, rb) in &b {
+        let Some(rn) = n.get(k) else { continue };
+        if rb.start != rn.start || rb.goal != rn.goal || rb.world_seed != rn.world_seed {
+            return Err(Error::Config {
+                reason: format!(
+                    "{k} is another problem in the two runs (start, goal or world seed \
+                     differ): were they run with the same --seed and the same maps?"
+                ),
+            });
+        }
+        pairs.push((k, *rb, *rn));
+    }
+    if pairs.is_empty() {
+        return Err(Error::Config {
+            reason: format!(
+                "no trial of `{}` in the base pairs with one of `{}` in the new run ({} and {} \
+                 trials)",
+                base_variant.name(),
+                new_variant.name(),
+                b.len(),
+                n.len()
+            ),
+        });
+    }
+    let keys = |f: &dyn Fn(&TrialResult, &TrialResult) -> bool| -> Vec<TrialKey> {
+        pairs
+            .iter()
+            .filter(|(_, rb, rn)| f(rb, rn))
+            .map(|(k, _, _)| (*k).clone())
+            .collect()
+    };
+    Ok(Comparison {
+        base_variant,
+        new_variant,
+        paired: pairs.len(),
+        only_in_base: b.keys().filter(|k| !n.contains_key(*k)).cloned().collect(),
+        only_in_new: n.keys().filter(|k| !b.contains_key(*k)).cloned().collect(),
+        base: summarize(pairs.iter().map(|(_, rb, _)| *rb)),
+        new: summarize(pairs.iter().map(|(_, _, rn)| *rn)),
+        won: keys(&|rb, rn| rn.success && !rb.success),
+        lost: keys(&|rb, rn| rb.success && !rn.success),
+        changed: keys(&differs),
+        collided: keys(&|rb, rn| rn.collisions > 0 && rb.collisions == 0),
+        collision_free: keys(&|rb, rn| rb.collisions > 0 && rn.collisions == 0),
+    })
+}
+
+/// The trials of a benchmark run's `results.json` (its `runs`), from the file or from the
+/// directory holding it.
+///
+/// # Errors
+///
+/// [`Error::Config`] when the file cannot be read or holds no `runs` of the benchmark's
+/// shape.
+pub fn load_runs(path: &Path) -> Result<Vec<TrialResult>> {
+    #[derive(Deserialize)]
+    struct Results {
+        runs: Vec<TrialResult>,
+    }
+    let file = if path.is_dir() {
+        path.join("results.json")
+    } else {
+        path.to_owned()
+    };
+    let text = std::fs::read_to_string(&file).map_err(|e| Error::Config {
+        reason: format!("cannot read {}: {e}", file.display()),
+    })?;
+    let results: Results = serde_json::from_str(&text).map_err(|e| Error::Config {
+        reason: format!(
+            "{} is not an `exp bench eval` results.json: {e}",
+            file.display()
+        ),
+    })?;
+    Ok(results.runs)
+}
+
+/// The comparison as Markdown: both sides' figures over the paired trials, then the runs
+/// that turned.
+#[must_use]
+pub fn markdown(c: &Comparison) -> String {
+    let mut s = String::new();
+    let pct = |x: f64| format!("{:.1}%", 100.0 * x);
+    let _ = writeln!(
+        s,
+        "{} trials paired ({} only in the base, {} only in the new run)\n",
+        c.paired,
+        c.only_in_base.len(),
+        c.only_in_new.len()
+    );
+    s.push_str("| | configuration | success | collisions | mean re-plans | pushes/run | guarded pushes | plan ms p50 | plan ms p95 |\n|---|---|---|---|---|---|---|---|---|\n");
+    for (side, v, x) in [
+        ("base", c.base_variant, &c.base),
+        ("new", c.new_variant, &c.new),
+    ] {
+        let _ = writeln!(
+            s,
+            "| {side} | {} | {} | {} | {:.2} | {:.1} | {} | {:.2} | {:.1} |",
+            v.name(),
+            pct(x.success_rate),
+            x.collisions,
+            x.mean_replans,
+            x.mean_pushes,
+            x.guarded_pushes,
+            x.plan_time_ms_p50,
+            x.plan_time_ms_p95
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nwon {}, lost {}, changed {} of {}; runs with contacts: {} new, {} gone",
+        c.won.len(),
+        c.lost.len(),
+        c.changed.len(),
+        c.paired,
+        c.collided.len(),
+        c.collision_free.len()
+    );
+    for (title, keys) in [
+        ("won", &c.won),
+        ("lost", &c.lost),
+        ("contacts, new", &c.collided),
+        ("contacts, gone", &c.collision_free),
+    ] {
+        if !keys.is_empty() {
+            let _ = writeln!(s, "\n{title}:");
+            for k in keys {
+                let _ = writeln!(s, "- {k}");
+            }
+        }
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    /// A trial of `variant` with the outcome drawn from `bits`.
+    fn trial(variant: Variant, object: &str, trial: usize, bits: u64) -> TrialResult {
+        TrialResult {
+            object: object.to_owned(),
+            map: "hall".to_owned(),
+            trial,
+            variant,
+            start: [1.0, 2.0, 0.0],
+            goal: [9.0, 2.0, 0.0],
+            success: bits & 1 == 1,
+            replans: usize::try_from(bits >> 1 & 7).unwrap(),
+            pushes: 40 + usize::try_from(bits >> 4 & 3).unwrap(),
+            tracking_pushes: 0,
+            guarded_pushes: 0,
+            collisions: usize::try_from(bits >> 6 & 1).unwrap(),
+            first_plan_found: true,
+            first_plan_ms: 10.0,
+            plan_times_ms: vec![10.0, 20.0],
+            first_plan_nodes: 100,
+            final_dist_m: 0.1,
+            final_yaw_rad: 0.1,
+            failure: None,
+            sim_secs: 100.0,
+            final_object: [9.0, 2.0, 0.0],
+            replan_reasons: BTreeMap::new(),
+            world_seed: 7 + trial as u64,
+        }
+    }
+
+    /// Two runs of 60 trials each, outcomes drawn from `seed`, the second with a few
+    /// trials of its own and some missing.
+    fn runs(seed: u64) -> (Vec<TrialResult>, Vec<TrialResult>) {
+        let mut x = seed;
+        let mut next = || {
+            x = x
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            x >> 33
+        };
+        let mut a = Vec::new();
+        let mut b = Vec::new();
+        for object in ["chair", "stool"] {
+            for t in 0..30 {
+                if t < 28 {
+                    a.push(trial(Variant::Full, object, t, next()));
+                }
+                if t > 1 {
+                    b.push(trial(Variant::NoEscape, object, t, next()));
+                }
+            }
+        }
+        (a, b)
+    }
+
+    #[test]
+    fn a_run_against_itself_changes_nothing() {
+        let (a, _) = runs(1);
+        let c = compare(&a, Variant::Full, &a, Variant::Full).unwrap();
+        assert_eq!(c.paired, a.len());
+        assert!(c.won.is_empty() && c.lost.is_empty() && c.changed.is_empty());
+        assert!(c.collided.is_empty() && c.collision_free.is_empty());
+        assert_eq!(c.base, c.new);
+    }
+
+    #[test]
+    fn swapping_the_sides_swaps_won_and_lost_and_the_counts_add_up() {
+        for seed in 0..50 {
+            let (a, b) = runs(seed);
+            let ab = compare(&a, Variant::Full, &b, Variant::NoEscape).unwrap();
+            let ba = compare(&b, Variant::NoEscape, &a, Variant::Full).unwrap();
+            assert_eq!((&ab.won, &ab.lost), (&ba.lost, &ba.won));
+            assert_eq!(
+                (&ab.collided, &ab.collision_free),
+                (&ba.collision_free, &ba.collided)
+            );
+            assert_eq!(ab.changed, ba.changed);
+            assert_eq!(
+                (&ab.only_in_base, &ab.only_in_new),
+                (&ba.only_in_new, &ba.only_in_base)
+            );
+            // Trials 0-1 are only in the base, 28-29 only in the new run, for each object.
+            assert_eq!(
+                (ab.paired, ab.only_in_base.len(), ab.only_in_new.len()),
+                (52, 4, 4)
+            );
+            // Over the paired trials, the successes gained are the runs won less those
+            // lost; every run that turned has changed.
+            let gained = (ab.new.success_rate - ab.base.success_rate) * ab.paired as f64;
+            let turned = ab.won.len() as f64 - ab.lost.len() as f64;
+            assert!(
+                (gained - turned).abs() < 1e-9,
+                "seed {seed}: {gained} {turned}"
+            );
+            for k in ab.won.iter().chain(&ab.lost).chain(&ab.collided) {
+                assert!(ab.changed.contains(k), "seed {seed}: {k}");
+            }
+        }
+    }
+
+    #[test]
+    fn another_problem_or_a_trial_twice_is_refused() {
+        let (a, _) = runs(3);
+        let mut other = a.clone();
+        other[5].world_seed += 1;
+        let e = compare(&a, Variant::Full, &other, Variant::Full).unwrap_err();
+        assert!(e.to_string().contains("another problem"), "{e}");
+        let mut twice = a.clone();
+        twice.push(a[0].clone());
+        let e = compare(&twice, Variant::Full, &a, Variant::Full).unwrap_err();
+        assert!(e.to_string().contains("twice"), "{e}");
+        let e = compare(&a, Variant::NoGuard, &a, Variant::Full).unwrap_err();
+        assert!(e.to_string().contains("no trial"), "{e}");
+    }
+
+    #[test]
+    fn results_read_back_as_written_nan_included() {
+        let (mut a, _) = runs(4);
+        a[0].first_plan_ms = f64::NAN;
+        let dir = tempfile::tempdir().unwrap();
+        let json = serde_json::json!({ "trials": a.len(), "runs": a });
+        std::fs::write(dir.path().join("results.json"), json.to_string()).unwrap();
+        let back = load_runs(dir.path()).unwrap();
+        assert!(back[0].first_plan_ms.is_nan());
+        assert_eq!(back[1..], a[1..]);
+        std::fs::write(dir.path().join("results.json"), "{\"runs\": 3}").unwrap();
+        let e = load_runs(dir.path()).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("is not an `exp bench eval` results.json"),
+            "{e}"
+        );
+    }
+}
