@@ -83,7 +83,7 @@ fn index<'a>(
     let mut m = BTreeMap::new();
     for r in runs.iter().filter(|r| r.variant == variant) {
         if m.insert(TrialKey::of(r), r).is_some() {
-            return Err(Error::Config {
+            return Err(Error::Results {
                 reason: format!(
                     "the {side} run holds {} twice for `{}`",
                     TrialKey::of(r),
@@ -113,7 +113,7 @@ fn differs(a: &TrialResult, b: &TrialResult) -> bool {
 ///
 /// # Errors
 ///
-/// [`Error::Config`] when a paired trial's problem differs between the two (its start,
+/// [`Error::Results`] when a paired trial's problem differs between the two (its start,
 /// goal or world seed: the runs used other seeds or another draw of problems, and
 /// comparing them trial by trial means nothing), when a side holds the same trial twice,
 /// or when no trial pairs up.
@@ -129,7 +129,7 @@ pub fn compare(
     for (k, rb) in &b {
         let Some(rn) = n.get(k) else { continue };
         if rb.start != rn.start || rb.goal != rn.goal || rb.world_seed != rn.world_seed {
-            return Err(Error::Config {
+            return Err(Error::Results {
                 reason: format!(
                     "{k} is another problem in the two runs (start, goal or world seed \
                      differ): were they run with the same --seed and the same maps?"
@@ -139,7 +139,7 @@ pub fn compare(
         pairs.push((k, *rb, *rn));
     }
     if pairs.is_empty() {
-        return Err(Error::Config {
+        return Err(Error::Results {
             reason: format!(
                 "no trial of `{}` in the base pairs with one of `{}` in the new run ({} and {} \
                  trials)",
@@ -174,32 +174,49 @@ pub fn compare(
 }
 
 /// The trials of a benchmark run's `results.json` (its `runs`), from the file or from the
-/// directory holding it.
+/// directory holding it. Runs of a configuration this build does not know (a file written
+/// by another version, with variants since added or renamed) are left out.
 ///
 /// # Errors
 ///
-/// [`Error::Config`] when the file cannot be read or holds no `runs` of the benchmark's
+/// [`Error::Results`] when the file cannot be read or holds no `runs` of the benchmark's
 /// shape.
 pub fn load_runs(path: &Path) -> Result<Vec<TrialResult>> {
     #[derive(Deserialize)]
     struct Results {
-        runs: Vec<TrialResult>,
+        runs: Vec<serde_json::Value>,
     }
     let file = if path.is_dir() {
         path.join("results.json")
     } else {
         path.to_owned()
     };
-    let text = std::fs::read_to_string(&file).map_err(|e| Error::Config {
+    let text = std::fs::read_to_string(&file).map_err(|e| Error::Results {
         reason: format!("cannot read {}: {e}", file.display()),
     })?;
-    let results: Results = serde_json::from_str(&text).map_err(|e| Error::Config {
+    let results: Results = serde_json::from_str(&text).map_err(|e| Error::Results {
         reason: format!(
             "{} is not an `exp bench eval` results.json: {e}",
             file.display()
         ),
     })?;
-    Ok(results.runs)
+    let known = |run: &serde_json::Value| {
+        run.get("variant")
+            .and_then(serde_json::Value::as_str)
+            .is_none_or(|name| Variant::ALL.iter().any(|v| v.name() == name))
+    };
+    results
+        .runs
+        .into_iter()
+        .filter(known)
+        .map(serde_json::from_value)
+        .collect::<std::result::Result<_, _>>()
+        .map_err(|e| Error::Results {
+            reason: format!(
+                "{} is not an `exp bench eval` results.json: {e}",
+                file.display()
+            ),
+        })
 }
 
 /// The comparison as Markdown: both sides' figures over the paired trials, then the runs
@@ -388,6 +405,11 @@ mod tests {
         let back = load_runs(dir.path()).unwrap();
         assert!(back[0].first_plan_ms.is_nan());
         assert_eq!(back[1..], a[1..]);
+        let mut unknown = serde_json::to_value(&a[0]).unwrap();
+        unknown["variant"] = "from-a-later-version".into();
+        let json = serde_json::json!({ "runs": [unknown, a[1]] });
+        std::fs::write(dir.path().join("results.json"), json.to_string()).unwrap();
+        assert_eq!(load_runs(dir.path()).unwrap(), vec![a[1].clone()]);
         std::fs::write(dir.path().join("results.json"), "{\"runs\": 3}").unwrap();
         let e = load_runs(dir.path()).unwrap_err();
         assert!(

@@ -52,6 +52,12 @@ pub enum Error {
     /// A map that does not parse.
     #[error(transparent)]
     Core(#[from] exp_core::Error),
+    /// A benchmark results file that cannot be read, or two that cannot be compared.
+    #[error("{reason}")]
+    Results {
+        /// What is wrong.
+        reason: String,
+    },
     /// A configuration value that cannot work.
     #[error("invalid configuration: {reason}")]
     Config {
