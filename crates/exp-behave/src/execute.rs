@@ -100,10 +100,14 @@ pub struct ExecuteConfig {
     pub drift_m: f64,
     /// ... or turned farther than this from it, radians. Default 20 deg.
     pub drift_rad: f64,
-    /// Re-plans allowed before giving up. Default 60.
+    /// Re-plans allowed before giving up. Default 90.
     pub max_replans: usize,
-    /// Pushes allowed before giving up. Default 200 (the learned pushes move an object 0.1-0.3 m
-    /// each, so a 12 m transport takes 50-100).
+    /// Pushes allowed before giving up. Default 300. The learned pushes move an object
+    /// 0.1-0.3 m each, so a 12 m transport takes 50-100; one that is guarded, re-planned and
+    /// escaped along a cluttered way takes up to three times that. Measured on the 240-pair
+    /// benchmark against 200 pushes and 60 re-plans: 6 runs more reach the goal (using
+    /// 205-245 pushes), 4 more fail later (2 at the re-plan limit, 2 with no plan), and no
+    /// other run changes (docs/results.md).
     pub max_pushes: usize,
     /// Goal distance tolerance, metres (paper: 0.2).
     pub goal_tolerance_m: f64,
@@ -303,8 +307,8 @@ impl Default for ExecuteConfig {
             floor_std: [0.05, 0.05, 5f64.to_radians()],
             drift_m: 0.3,
             drift_rad: 20f64.to_radians(),
-            max_replans: 60,
-            max_pushes: 200,
+            max_replans: 90,
+            max_pushes: 300,
             goal_tolerance_m: 0.2,
             goal_tolerance_rad: std::f64::consts::PI / 9.0,
             drive: DriveConfig::default(),
