@@ -100,14 +100,14 @@ pub struct ExecuteConfig {
     pub drift_m: f64,
     /// ... or turned farther than this from it, radians. Default 20 deg.
     pub drift_rad: f64,
-    /// Re-plans allowed before giving up. Default 90.
+    /// Re-plans allowed before giving up. Default 90 (measured with `max_pushes`, see there).
     pub max_replans: usize,
     /// Pushes allowed before giving up. Default 300. The learned pushes move an object
     /// 0.1-0.3 m each, so a 12 m transport takes 50-100; one that is guarded, re-planned and
     /// escaped along a cluttered way takes up to three times that. Measured on the 240-pair
-    /// benchmark against 200 pushes and 60 re-plans: 6 runs more reach the goal (using
-    /// 205-245 pushes), 4 more fail later (2 at the re-plan limit, 2 with no plan), and no
-    /// other run changes (docs/results.md).
+    /// benchmark against 200 pushes and 60 re-plans: of the 10 runs a limit ended, 6 now
+    /// reach the goal (with 205-245 pushes) and the other 4 still fail, later (2 at the
+    /// re-plan limit, 2 with no plan); no other run changes (docs/results.md).
     pub max_pushes: usize,
     /// Goal distance tolerance, metres (paper: 0.2).
     pub goal_tolerance_m: f64,

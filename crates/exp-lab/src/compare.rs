@@ -5,7 +5,7 @@
 //! same seed solve the same problems in the same worlds. Success rates alone hide how
 //! much moved: on 240 pairs, nearby configurations move success by a few runs either way
 //! while outcomes turn both ways underneath. [`compare`] pairs the trials and counts the
-//! runs won, lost and changed, and the contacts gained and lost.
+//! runs won, lost and changed, and the runs with contacts gained and gone.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -65,8 +65,8 @@ pub struct Comparison {
     /// Trials that succeed in the base and not in the new run.
     pub lost: Vec<TrialKey>,
     /// Trials whose runs differ in anything but time: success, pushes (tracking and
-    /// guarded ones too), re-plans and their reasons, contacts, the failure, or the
-    /// object's final pose.
+    /// guarded ones too), re-plans and their reasons, plans made, the first plan's nodes
+    /// (or its absence), contacts, the failure, or the object's final pose.
     pub changed: Vec<TrialKey>,
     /// Trials with contacts in the new run and none in the base.
     pub collided: Vec<TrialKey>,
@@ -103,6 +103,9 @@ fn differs(a: &TrialResult, b: &TrialResult) -> bool {
         || a.guarded_pushes != b.guarded_pushes
         || a.replans != b.replans
         || a.replan_reasons != b.replan_reasons
+        || a.plan_times_ms.len() != b.plan_times_ms.len()
+        || a.first_plan_found != b.first_plan_found
+        || a.first_plan_nodes != b.first_plan_nodes
         || a.collisions != b.collisions
         || a.failure != b.failure
         || a.final_object != b.final_object
@@ -131,8 +134,8 @@ pub fn compare(
         if rb.start != rn.start || rb.goal != rn.goal || rb.world_seed != rn.world_seed {
             return Err(Error::Results {
                 reason: format!(
-                    "{k} is another problem in the two runs (start, goal or world seed \
-                     differ): were they run with the same --seed and the same maps?"
+                    "{k} is not the same problem in the two runs (its start, goal or world \
+                     seed differs): were they run with the same --seed and the same maps?"
                 ),
             });
         }
@@ -180,7 +183,7 @@ pub fn compare(
 /// # Errors
 ///
 /// [`Error::Results`] when the file cannot be read or holds no `runs` of the benchmark's
-/// shape.
+/// shape (a file from a version whose runs lack a field this one has is refused too).
 pub fn load_runs(path: &Path) -> Result<Vec<TrialResult>> {
     #[derive(Deserialize)]
     struct Results {
@@ -205,7 +208,8 @@ pub fn load_runs(path: &Path) -> Result<Vec<TrialResult>> {
             .and_then(serde_json::Value::as_str)
             .is_none_or(|name| Variant::ALL.iter().any(|v| v.name() == name))
     };
-    results
+    let all = results.runs.len();
+    let runs: Vec<TrialResult> = results
         .runs
         .into_iter()
         .filter(known)
@@ -213,10 +217,18 @@ pub fn load_runs(path: &Path) -> Result<Vec<TrialResult>> {
         .collect::<std::result::Result<_, _>>()
         .map_err(|e| Error::Results {
             reason: format!(
-                "{} is not an `exp bench eval` results.json: {e}",
+                "{} is not an `exp bench eval` results.json of this version: {e}",
                 file.display()
             ),
-        })
+        })?;
+    if runs.len() < all {
+        tracing::warn!(
+            file = %file.display(),
+            left_out = all - runs.len(),
+            "runs of configurations this build does not know are left out"
+        );
+    }
+    Ok(runs)
 }
 
 /// The comparison as Markdown: both sides' figures over the paired trials, then the runs
@@ -310,8 +322,8 @@ mod tests {
         }
     }
 
-    /// Two runs of 60 trials each, outcomes drawn from `seed`, the second with a few
-    /// trials of its own and some missing.
+    /// Two runs of 56 trials each, outcomes drawn from `seed`: trials 0-27 of each object
+    /// in the first, 2-29 in the second.
     fn runs(seed: u64) -> (Vec<TrialResult>, Vec<TrialResult>) {
         let mut x = seed;
         let mut next = || {
@@ -374,7 +386,8 @@ mod tests {
                 (gained - turned).abs() < 1e-9,
                 "seed {seed}: {gained} {turned}"
             );
-            for k in ab.won.iter().chain(&ab.lost).chain(&ab.collided) {
+            let turned = ab.won.iter().chain(&ab.lost);
+            for k in turned.chain(&ab.collided).chain(&ab.collision_free) {
                 assert!(ab.changed.contains(k), "seed {seed}: {k}");
             }
         }
@@ -386,7 +399,17 @@ mod tests {
         let mut other = a.clone();
         other[5].world_seed += 1;
         let e = compare(&a, Variant::Full, &other, Variant::Full).unwrap_err();
-        assert!(e.to_string().contains("another problem"), "{e}");
+        assert!(e.to_string().contains("not the same problem"), "{e}");
+        for moved in [0, 1] {
+            let mut other = a.clone();
+            if moved == 0 {
+                other[7].start[0] += 0.5;
+            } else {
+                other[7].goal[2] += 0.1;
+            }
+            let e = compare(&a, Variant::Full, &other, Variant::Full).unwrap_err();
+            assert!(e.to_string().contains("not the same problem"), "{e}");
+        }
         let mut twice = a.clone();
         twice.push(a[0].clone());
         let e = compare(&twice, Variant::Full, &a, Variant::Full).unwrap_err();

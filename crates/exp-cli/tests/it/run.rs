@@ -363,6 +363,64 @@ fn bench_compare_pairs_the_trials(out_dir: &std::path::Path, v: &serde_json::Val
         err.contains("is not an `exp bench eval` results.json"),
         "{err}"
     );
+    bench_compare_names_the_runs_that_turned(out_dir);
+}
+
+/// `exp bench compare` against a copy of the smoke run with the first full-method trial's
+/// outcome turned and a contact added: that trial, and only it, is named.
+fn bench_compare_names_the_runs_that_turned(out_dir: &std::path::Path) {
+    let text = std::fs::read_to_string(out_dir.join("results.json")).expect("results");
+    let mut results: serde_json::Value = serde_json::from_str(&text).expect("json");
+    let runs = results["runs"].as_array_mut().expect("runs");
+    let first = runs
+        .iter_mut()
+        .find(|r| r["variant"] == "full")
+        .expect("a full run");
+    let was = first["success"].as_bool().expect("success");
+    first["success"] = (!was).into();
+    first["collisions"] = 1.into();
+    let key = serde_json::json!([{
+        "object": first["object"], "map": first["map"], "trial": first["trial"]
+    }]);
+    let turned = out_dir.join("turned.json");
+    std::fs::write(&turned, results.to_string()).expect("write");
+    let run = |new: &std::path::Path, json: bool| {
+        let mut cmd = exp();
+        cmd.args(["bench", "compare"]).arg(out_dir).arg(new);
+        if json {
+            cmd.arg("--json");
+        }
+        cmd.output().expect("run exp bench compare")
+    };
+    let c = success_json(&run(&turned, true));
+    let (gained, gone) = if was {
+        ("lost", "won")
+    } else {
+        ("won", "lost")
+    };
+    assert_eq!(c[gained], key, "{c}");
+    assert_eq!(c[gone], serde_json::json!([]), "{c}");
+    assert_eq!(c["changed"], key, "{c}");
+    assert_eq!(c["collided"], key, "{c}");
+    let md = run(&turned, false);
+    assert!(md.status.success());
+    let md = String::from_utf8_lossy(&md.stdout);
+    assert!(
+        md.contains("2 trials paired") && md.contains("runs with contacts: 1 new"),
+        "{md}"
+    );
+    // The same trial in another world is another problem: refused.
+    let runs = results["runs"].as_array_mut().expect("runs");
+    let first = runs
+        .iter_mut()
+        .find(|r| r["variant"] == "full")
+        .expect("a full run");
+    first["world_seed"] = (first["world_seed"].as_u64().expect("seed") ^ 1).into();
+    std::fs::write(&turned, results.to_string()).expect("write");
+    let out = run(&turned, false);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("is not the same problem"), "{err}");
 }
 
 /// The benchmark learns each object's library from the seed and the object's name, not its
