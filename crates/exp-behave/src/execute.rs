@@ -241,6 +241,31 @@ pub struct ExecuteConfig {
     /// variant measures it (docs/results.md).
     #[serde(default)]
     pub track_after_guard: bool,
+    /// The guard also stops a push whose clearance along the way ahead is falling so fast
+    /// that, at the rate it fell since the last observation, it would be under the guard
+    /// distance at the next (`true`, the default; with a look-ahead). The guard acts on an
+    /// observation a control period old, and a push stopped one period late can be one
+    /// too many: in the benchmark, a shopping cart whose fixed wheels turned a push into
+    /// a faster roll swung its way ahead 7 cm closer to a shelf per 50 ms step, from
+    /// 13 cm to 6 cm to contact, and the guard that stopped it at contact ahead left it
+    /// rolling on into the shelf (the warehouse, trial 6; docs/results.md). The clearance
+    /// ahead is measured 10 cm beyond the guard distance for it. Like the look-ahead, it
+    /// reads single observations: on a real robot, noise in the observed poses makes the
+    /// way ahead jitter, and each jitter toward the furniture looks like a trend.
+    #[serde(default = "default_true")]
+    pub guard_trend: bool,
+    /// End the run ([`Failure::EscapeGuarded`]) when the guard stops an escape push
+    /// (`true`, the default), instead of re-planning and escaping on. An escape is made
+    /// where no push passes the strict checks, with checks relaxed to get the object out
+    /// ([`ExecuteConfig::escape`]); the guard stopping one says that even those outcomes
+    /// do not hold where the object is. Escaping on from there walked objects along a wall
+    /// a few centimetres per push, each stopped by the guard, until one rolled into it: in
+    /// a benchmark run, the tray cart in the warehouse (trial 4) made 7 guarded escape
+    /// pushes in a row, its centre 26 cm nearer the wall, and the last one touched it.
+    /// Replayed, none of the benchmark's successful runs made a guarded escape push
+    /// (docs/results.md).
+    #[serde(default = "default_true")]
+    pub end_after_guarded_escape: bool,
 }
 
 /// The window over which the guard estimates the object's velocity
@@ -327,6 +352,8 @@ impl Default for ExecuteConfig {
             guard_m: default_guard(),
             guard_lookahead_s: None,
             track_after_guard: false,
+            guard_trend: true,
+            end_after_guarded_escape: true,
         }
     }
 }
@@ -350,6 +377,9 @@ pub enum Failure {
         /// The limit.
         limit: usize,
     },
+    /// An escape push was stopped by the guard
+    /// ([`ExecuteConfig::end_after_guarded_escape`]).
+    EscapeGuarded,
 }
 
 impl std::fmt::Display for Failure {
@@ -358,6 +388,7 @@ impl std::fmt::Display for Failure {
             Failure::NoPlan { reason } => write!(f, "no plan: {reason}"),
             Failure::ReplanLimit { limit } => write!(f, "re-plan limit ({limit}) reached"),
             Failure::PushLimit { limit } => write!(f, "push limit ({limit}) reached"),
+            Failure::EscapeGuarded => write!(f, "an escape push was stopped by the guard"),
         }
     }
 }
@@ -670,6 +701,10 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                     if at_goal(&pushed.after.object) {
                         report.failure = None;
                         report.success = true;
+                        break;
+                    }
+                    if pushed.guarded && cfg.end_after_guarded_escape {
+                        report.failure = Some(Failure::EscapeGuarded);
                         break;
                     }
                     if pushed.guarded {
@@ -1070,6 +1105,11 @@ struct PushGuard<'p> {
     lookahead_s: f64,
     /// The object's recent observed poses, oldest first, over the velocity window.
     recent: std::collections::VecDeque<(f64, Se2<Global, Object>)>,
+    /// [`ExecuteConfig::guard_trend`].
+    trend: bool,
+    /// The clearance along the way ahead at the last observation (measured up to the
+    /// guard distance plus [`Self::TREND_CAP_M`]).
+    last_ahead: Option<f64>,
 }
 
 impl<'p> PushGuard<'p> {
@@ -1078,6 +1118,9 @@ impl<'p> PushGuard<'p> {
     /// The spacing of the poses checked along the look-ahead, metres: how far any point of
     /// the footprint moves from one to the next (at most 200 poses, 10 m).
     const AHEAD_STEP_M: f64 = 0.05;
+    /// How far beyond the guard distance the way ahead's clearance is measured, for its
+    /// trend ([`ExecuteConfig::guard_trend`]), metres.
+    const TREND_CAP_M: f64 = 0.1;
 
     /// `None` when guarding is off (no monitoring, or `guard_m` 0).
     fn new(
@@ -1116,6 +1159,8 @@ impl<'p> PushGuard<'p> {
             robot_floor,
             lookahead_s,
             recent: std::iter::once((at.time_secs, at.object)).collect(),
+            trend: cfg.guard_trend,
+            last_ahead: None,
         })
     }
 
@@ -1167,12 +1212,13 @@ impl<'p> PushGuard<'p> {
     /// (velocity and yaw rate in its own frame) it had over the window: an arc, the path a
     /// coasting caster object follows while its speed and yaw rate die away together. The
     /// poses checked are at most [`Self::AHEAD_STEP_M`] apart for any point of the
-    /// footprint, so that a thin obstacle is not looked past.
+    /// footprint, so that a thin obstacle is not looked past. Measured up to `cap`.
     fn clearance_ahead(
         &self,
         from: &Se2<Global, Object>,
         dt: f64,
         now: &Se2<Global, Object>,
+        cap: f64,
     ) -> f64 {
         // The motion over the window is `k` times repeated over the look-ahead.
         let k = self.lookahead_s / dt;
@@ -1181,7 +1227,7 @@ impl<'p> PushGuard<'p> {
         (1..=n)
             .map(|j| {
                 let at = from.interpolate(now, 1.0 + k * j as f64 / n as f64);
-                self.planner.object_clearance(&at, self.guard_m)
+                self.planner.object_clearance(&at, cap)
             })
             .fold(f64::INFINITY, f64::min)
     }
@@ -1189,16 +1235,30 @@ impl<'p> PushGuard<'p> {
     /// Whether the push must stop now.
     fn tripped(&mut self, obs: &exp_core::Observation) -> bool {
         let now = self.planner.object_clearance(&obs.object, self.guard_m);
-        let object = match self.window(obs) {
-            Some((from, dt)) => now.min(self.clearance_ahead(&from, dt, &obs.object)),
-            None => now,
+        // The clearance along the way ahead, and where it is heading: at the rate it fell
+        // since the last observation, where it will be at the next.
+        let (object, next) = match self.window(obs) {
+            Some((from, dt)) => {
+                let cap = self.guard_m + if self.trend { Self::TREND_CAP_M } else { 0.0 };
+                let ahead = self.clearance_ahead(&from, dt, &obs.object, cap);
+                let next = self
+                    .last_ahead
+                    .filter(|&last| self.trend && ahead < last)
+                    .map_or(f64::INFINITY, |last| 2.0 * ahead - last);
+                self.last_ahead = Some(ahead);
+                (now.min(ahead.min(self.guard_m)), next)
+            }
+            None => (now, f64::INFINITY),
         };
         let robot = self.planner.robot_clearance(&obs.robot, self.guard_m);
-        let tripped = Self::past(object, self.object_floor) || Self::past(robot, self.robot_floor);
+        let falling = Self::past(next, self.object_floor);
+        let tripped =
+            falling || Self::past(object, self.object_floor) || Self::past(robot, self.robot_floor);
         tracing::trace!(
             time_secs = obs.time_secs,
             object_clearance_m = now,
             object_clearance_ahead_m = object,
+            object_clearance_next_m = next,
             robot_clearance_m = robot,
             "guard"
         );
@@ -1207,6 +1267,7 @@ impl<'p> PushGuard<'p> {
                 time_secs = obs.time_secs,
                 object_clearance_m = now,
                 object_clearance_ahead_m = object,
+                object_clearance_next_m = next,
                 robot_clearance_m = robot,
                 "the push came too close to an obstacle: stopped"
             );
@@ -1278,7 +1339,40 @@ fn back_off<W: World, O: Observer + ?Sized>(
             )
             .map_err(Error::world)?;
         }
-        step(world, Action::stop(), cfg.drive.dt_secs, observer).map_err(Error::world)?;
+        stop_robot(world, planner.robot_radius(), cfg.drive.dt_secs, observer)?;
+    }
+    Ok(())
+}
+
+/// How far any point of the robot's footprint may still move in one control period,
+/// metres, for it to count as stopped ([`stop_robot`]).
+const ROBOT_REST_STEP_M: f64 = 0.5e-3;
+
+/// The longest wait for the robot to stop ([`stop_robot`]), seconds.
+const ROBOT_STOP_SECS: f64 = 1.0;
+
+/// Commands the robot to stop and waits until it has: until it moves less than
+/// [`ROBOT_REST_STEP_M`] in one period, at most [`ROBOT_STOP_SECS`]. A base's velocity
+/// servo lags its commands: in exp-sim, a robot backing off at 0.24 m/s rolls on about
+/// 3 cm after its last command (1 m/s^2), and a transit planned from where it stood at that
+/// command starts 3 cm short of where the robot really is, beside the furniture it backed
+/// toward (a robot contact in the benchmark: the shopping cart in the cafeteria, trial 0,
+/// with the guard's trend on).
+fn stop_robot<W: World, O: Observer + ?Sized>(
+    world: &mut W,
+    radius: f64,
+    dt_secs: f64,
+    observer: &mut O,
+) -> Result<()> {
+    let steps = (ROBOT_STOP_SECS / dt_secs).ceil().max(1.0) as usize;
+    let mut last = world.observe().robot;
+    for _ in 0..steps {
+        step(world, Action::stop(), dt_secs, observer).map_err(Error::world)?;
+        let now = world.observe().robot;
+        if now.distance(&last) + now.angle_to(&last) * radius < ROBOT_REST_STEP_M {
+            break;
+        }
+        last = now;
     }
     Ok(())
 }
@@ -2191,6 +2285,49 @@ mod tests {
         }
     }
 
+    /// The guard's trend stops a push closing in on the furniture one observation before
+    /// the clearance ahead is under the guard distance: at any steady speed toward a wall,
+    /// the trend trips exactly one observation before the guard without it, and an object
+    /// moving away from the wall or along it trips neither.
+    #[test]
+    fn the_guards_trend_stops_a_push_one_observation_early() {
+        let planner = kinematic_planner(
+            "[[obstacles]]\nkind = \"box\"\ncenter = [5.0, 3.0]\nsize = [0.02, 4.0]\n",
+        );
+        let robot = Se2::<Global, Robot>::new_unchecked(1.2, 3.0, 0.0);
+        let dt = 0.05;
+        // The first observation at which the guard trips, for an object starting at `x0`
+        // and moving at `v` (x and y), if it does within 400 observations.
+        let first_trip = |trend: bool, x0: f64, v: [f64; 2]| {
+            let cfg = ExecuteConfig {
+                guard_lookahead_s: Some(1.0),
+                guard_trend: trend,
+                ..ExecuteConfig::default()
+            };
+            let at = |i: usize| exp_core::Observation {
+                time_secs: i as f64 * dt,
+                robot,
+                object: pose(x0 + v[0] * dt * i as f64, 3.0 + v[1] * dt * i as f64, 0.0),
+            };
+            let mut guard = PushGuard::new(&planner, &at(0), &cfg).unwrap();
+            (1..400).find(|&i| guard.tripped(&at(i)))
+        };
+        // The wall's face is at x = 4.99; the object is a 0.66 m square.
+        for v in [0.02, 0.05, 0.1, 0.2, 0.3, 0.5, 1.0] {
+            // Its face starts 0.3 m farther than it looks ahead (1 s at `v`), and a part
+            // of a step more, so that no observation lands on the guard distance itself.
+            let x0 = 4.99 - 0.33 - 0.3 - v - 0.37 * v * dt;
+            let plain = first_trip(false, x0, [v, 0.0]).unwrap();
+            let trend = first_trip(true, x0, [v, 0.0]).unwrap();
+            assert!(plain > 4, "{v} m/s: {plain}");
+            assert_eq!(trend + 1, plain, "{v} m/s toward the wall");
+        }
+        // 10 cm from the wall, going 0.4 m away from it or along it.
+        for v in [[-0.02, 0.0], [0.0, 0.02]] {
+            assert_eq!(first_trip(true, 4.99 - 0.33 - 0.1, v), None, "{v:?} m/s");
+        }
+    }
+
     /// A world whose object slides at a set velocity until a set time, whatever the robot
     /// does, and whose robot moves exactly as commanded.
     struct Sliding {
@@ -2337,6 +2474,85 @@ mod tests {
             ..cfg
         };
         assert_eq!(backoff_distance(&open, &here, &off), 0.0);
+    }
+
+    /// A world whose robot's velocity follows its command at most 1 m/s^2 (like exp-sim's
+    /// servo), and whose object stays put.
+    struct Lagging {
+        t: f64,
+        robot: Se2<Global, Robot>,
+        object: Se2<Global, Object>,
+        cmd: Action,
+        /// The robot's velocity in its own frame.
+        v: [f64; 2],
+    }
+
+    impl World for Lagging {
+        type Error = std::convert::Infallible;
+        fn observe(&self) -> exp_core::Observation {
+            exp_core::Observation {
+                time_secs: self.t,
+                robot: self.robot,
+                object: self.object,
+            }
+        }
+        fn command(&mut self, action: Action) {
+            self.cmd = action;
+        }
+        fn advance(&mut self, dt: f64) -> std::result::Result<(), Self::Error> {
+            let (ex, ey) = (self.cmd.vx - self.v[0], self.cmd.vy - self.v[1]);
+            let e = ex.hypot(ey);
+            let k = if e > 1.0 * dt { 1.0 * dt / e } else { 1.0 };
+            self.v = [self.v[0] + k * ex, self.v[1] + k * ey];
+            self.robot = self.robot
+                * Se2::<Robot, Robot>::new_unchecked(self.v[0] * dt, self.v[1] * dt, 0.0);
+            self.t += dt;
+            Ok(())
+        }
+    }
+
+    /// Backing off waits for a lagging robot to stop: where it stands when backing off
+    /// returns is where it stays, so the next transit starts from there. Its last command
+    /// leaves it rolling on 2-3 cm (0.24 m/s, 1 m/s^2), and all of that is in the
+    /// distance it backed off.
+    #[test]
+    fn backing_off_waits_for_the_robot_to_stop() {
+        let planner = kinematic_planner("");
+        let cfg = ExecuteConfig::default();
+        let object = pose(4.0, 3.0, 0.0);
+        let robot = Se2::<Global, Robot>::new_unchecked(4.0 - 0.33 - 0.25 - 0.005, 3.0, 0.0);
+        let mut world = Lagging {
+            t: 0.0,
+            robot,
+            object,
+            cmd: Action::stop(),
+            v: [0.0, 0.0],
+        };
+        let here = world.observe();
+        let d = backoff_distance(&planner, &here, &cfg);
+        assert!(d > 0.1, "{d}");
+        back_off(&mut world, &planner, &cfg, &mut crate::control::NoObserver).unwrap();
+        let stopped = world.observe().robot;
+        assert!(
+            (robot.x() - stopped.x() - d).abs() < 0.005,
+            "backed off {} m of {d} m",
+            robot.x() - stopped.x()
+        );
+        for _ in 0..40 {
+            step(
+                &mut world,
+                Action::stop(),
+                0.05,
+                &mut crate::control::NoObserver,
+            )
+            .unwrap();
+        }
+        let rest = world.observe().robot;
+        assert!(
+            rest.distance(&stopped) < 1e-3,
+            "the robot rolled on {} m after backing off",
+            rest.distance(&stopped)
+        );
     }
 
     /// A robot beside the object leaves without turning where its footprint keeps its gap

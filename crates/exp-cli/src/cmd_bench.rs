@@ -78,12 +78,12 @@ struct EvalArgs {
     #[arg(long)]
     jobs: Option<usize>,
     /// Configurations, comma-separated: full, no-sigma, no-replan, with-variance-filter,
-    /// no-tracking, no-outcome-floor, no-escape, no-guide, no-guard, no-lookahead,
+    /// no-tracking, no-outcome-floor, no-escape, no-guide, no-guard, no-lookahead, no-trend,
     /// seven-sigma, track-after-guard.
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "full,no-sigma,no-replan,with-variance-filter,no-tracking,no-outcome-floor,no-escape,no-guide,no-guard,no-lookahead,seven-sigma,track-after-guard"
+        default_value = "full,no-sigma,no-replan,with-variance-filter,no-tracking,no-outcome-floor,no-escape,no-guide,no-guard,no-lookahead,no-trend,seven-sigma,track-after-guard"
     )]
     variants: Vec<String>,
     /// Replays per sequence when learning.

@@ -66,6 +66,10 @@ pub enum Variant {
     /// The guard watches where the object is only, not where it is heading
     /// ([`exp_behave::execute::ExecuteConfig::guard_lookahead_s`] `Some(0.0)`).
     NoLookahead,
+    /// The guard stops a push when its clearance ahead is under the guard distance only,
+    /// not already when it is falling fast enough to be there at the next observation
+    /// ([`exp_behave::execute::ExecuteConfig::guard_trend`] off).
+    NoTrend,
     /// The outcome checked at the paper's 7 sigma points only, not also at the 20 points
     /// of their ellipsoid between them ([`exp_rrt::ExpRrtConfig::sigma_surface`] off).
     SevenSigma,
@@ -77,7 +81,7 @@ pub enum Variant {
 
 impl Variant {
     /// All variants, full first.
-    pub const ALL: [Variant; 12] = [
+    pub const ALL: [Variant; 13] = [
         Variant::Full,
         Variant::NoSigma,
         Variant::NoReplan,
@@ -88,6 +92,7 @@ impl Variant {
         Variant::NoGuide,
         Variant::NoGuard,
         Variant::NoLookahead,
+        Variant::NoTrend,
         Variant::SevenSigma,
         Variant::TrackAfterGuard,
     ];
@@ -106,6 +111,7 @@ impl Variant {
             Variant::NoGuide => "no-guide",
             Variant::NoGuard => "no-guard",
             Variant::NoLookahead => "no-lookahead",
+            Variant::NoTrend => "no-trend",
             Variant::SevenSigma => "seven-sigma",
             Variant::TrackAfterGuard => "track-after-guard",
         }
@@ -134,6 +140,7 @@ impl Variant {
                 opts.planner.push_robot_clearance_m = 0.0;
             }
             Variant::NoLookahead => opts.execute.guard_lookahead_s = Some(0.0),
+            Variant::NoTrend => opts.execute.guard_trend = false,
             Variant::SevenSigma => opts.planner.sigma_surface = false,
             Variant::TrackAfterGuard => opts.execute.track_after_guard = true,
         }

@@ -768,6 +768,12 @@ impl ExpRrtPlanner {
         self.object.radius
     }
 
+    /// The robot footprint's bounding radius about its origin, metres (the transits' disc).
+    #[must_use]
+    pub fn robot_radius(&self) -> f64 {
+        self.robot.radius
+    }
+
     /// The distance from the object footprint at `pose` to the nearest obstacle or the
     /// bounds, metres, capped at `max` (0 in contact; see [`MapChecker::clearance`]).
     #[must_use]

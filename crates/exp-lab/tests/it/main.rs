@@ -275,6 +275,74 @@ fn an_object_hemmed_in_a_narrow_passage_is_moved_on_by_escape_pushes() {
     assert_eq!(out.collisions, 0, "{:?}", out.collision_events);
 }
 
+/// An escape push that the guard stops ends the run (`end_after_guarded_escape`, the
+/// default), where without it the run re-plans and escapes on: the chair in the passage of
+/// the test above, with a guard distance (30 cm) that the passage (12 cm either side) is
+/// narrower than, so an escape push is watched at its present pose and stopped once the
+/// chair comes 5 mm closer to a wall.
+#[test]
+fn an_escape_push_the_guard_stops_ends_the_run() {
+    use exp_behave::execute::{Event, Failure, ReplanReason};
+    use exp_lab::run::{RunOptions, run};
+    let (spec, library) = small_chair_library();
+    let half = 0.45;
+    let room = map(&format!(
+        "[[obstacles]]\nkind = \"box\"\ncenter = [1.1, {lo}]\nsize = [2.0, {h}]\n\
+         [[obstacles]]\nkind = \"box\"\ncenter = [1.1, {hi}]\nsize = [2.0, {h}]\n",
+        lo = (3.0 - half) / 2.0,
+        hi = 6.0 - (3.0 - half) / 2.0,
+        h = 3.0 - half,
+    ));
+    let start: Se2<Global, Object> = Se2::new(1.3, 3.0, 0.0).unwrap();
+    let goal: Se2<Global, Object> = Se2::new(7.1, 3.0, 0.0).unwrap();
+    let mut opts = RunOptions {
+        seed: 3,
+        ..RunOptions::default()
+    };
+    opts.execute.max_replans = 10;
+    opts.execute.guard_m = 0.3;
+    let guarded_escape = |e: &Event| {
+        matches!(
+            e,
+            Event::Pushed {
+                escape: true,
+                guarded: true,
+                ..
+            }
+        )
+    };
+    let mut lib = library.clone();
+    let out = run(&spec, &mut lib, &room, start, goal, &opts).unwrap();
+    let report = &out.report;
+    assert_eq!(report.failure, Some(Failure::EscapeGuarded), "{report:?}");
+    let last = report.events.last().unwrap();
+    assert!(guarded_escape(last), "{last:?}");
+    assert_eq!(
+        report.events.iter().filter(|e| guarded_escape(e)).count(),
+        1,
+        "{report:?}"
+    );
+    assert_eq!(out.collisions, 0, "{:?}", out.collision_events);
+
+    opts.execute.end_after_guarded_escape = false;
+    let mut lib = library.clone();
+    let out = run(&spec, &mut lib, &room, start, goal, &opts).unwrap();
+    let events = &out.report.events;
+    let at = events.iter().position(guarded_escape).unwrap();
+    assert!(
+        matches!(
+            events.get(at + 1),
+            Some(Event::Replan {
+                reason: ReplanReason::Guarded,
+                ..
+            })
+        ),
+        "{:?}",
+        &events[at..]
+    );
+    assert_ne!(out.report.failure, Some(Failure::EscapeGuarded));
+}
+
 #[test]
 fn a_search_out_of_budget_where_the_object_rests_is_followed_by_an_escape_push() {
     use exp_behave::execute::{Event, Failure};
