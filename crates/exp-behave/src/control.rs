@@ -116,6 +116,46 @@ pub fn step<W: World, O: Observer + ?Sized>(
     Ok(obs)
 }
 
+/// The speed under which the robot counts as stopped ([`stop_robot`]), m/s: how fast any
+/// point of its footprint may still move.
+pub const ROBOT_REST_SPEED_MPS: f64 = 0.01;
+
+/// The longest wait for the robot to stop ([`stop_robot`]), seconds.
+pub const ROBOT_STOP_SECS: f64 = 1.0;
+
+/// Commands the robot to stop and waits until it has: until no point of its footprint
+/// (within `radius` of its origin) moved faster than [`ROBOT_REST_SPEED_MPS`] over the last
+/// control period, or [`ROBOT_STOP_SECS`] have passed. Returns whether it stopped. A base's
+/// velocity servo lags its commands: in exp-sim (1 m/s^2), a robot backing off at 0.24 m/s
+/// rolls on 3 cm after its last command, one stopped at a transit's 0.5 m/s about 12 cm.
+/// Plans and transits made from where it stood at that command start where it is not.
+/// A robot already at rest waits one control period. Judged on single observations: on a
+/// real robot, set the speed above what the pose estimate's noise makes of a robot at rest,
+/// or every wait runs to the limit.
+pub fn stop_robot<W: World, O: Observer + ?Sized>(
+    world: &mut W,
+    radius: f64,
+    dt_secs: f64,
+    observer: &mut O,
+) -> Result<bool, W::Error> {
+    let steps = (ROBOT_STOP_SECS / dt_secs).ceil().max(1.0) as usize;
+    let mut last = world.observe().robot;
+    for _ in 0..steps {
+        step(world, Action::stop(), dt_secs, observer)?;
+        let now = world.observe().robot;
+        // Any footprint point's motion, bounded (the chord plus the turn at the radius).
+        if now.distance(&last) + now.angle_to(&last) * radius < ROBOT_REST_SPEED_MPS * dt_secs {
+            return Ok(true);
+        }
+        last = now;
+    }
+    tracing::debug!(
+        secs = ROBOT_STOP_SECS,
+        "the robot did not come to a stop within the wait"
+    );
+    Ok(false)
+}
+
 /// The command that moves the robot from `robot` toward `target`: proportional in the
 /// robot's own frame, saturated to the limits.
 #[must_use]

@@ -44,7 +44,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::control::{
     DriveConfig, Followed, Observer, RestConfig, follow_path, follow_path_guarded,
-    follow_path_leaving, settle, step,
+    follow_path_leaving, settle, step, stop_robot,
 };
 use crate::error::{Error, Result};
 
@@ -169,7 +169,8 @@ pub struct ExecuteConfig {
     /// of the goal, wherever its tree went), execution makes one escape push instead of giving up: of the pushes the
     /// escape planner's checks pass, preferably one after which some push passes the
     /// strict checks, the one whose mean outcome is farthest from the obstacles; then it
-    /// plans again with the strict planners ([`ReplanReason::Escaped`]).
+    /// plans again with the strict planners ([`ReplanReason::Escaped`]), unless the guard
+    /// stopped the escape push ([`ExecuteConfig::end_after_guarded_escape`]).
     /// An object that strayed next to a wall is moved out of the corner instead of the run
     /// ending there. Needs monitoring on and at least two planners (with one, it plans as
     /// usual and no escape is made); the escape should check with the bare footprint.
@@ -245,20 +246,23 @@ pub struct ExecuteConfig {
     /// that, at the rate it fell since the last observation, it would be under the guard
     /// distance at the next (`true`, the default; with a look-ahead). The guard acts on an
     /// observation a control period old, and a push stopped one period late can be one
-    /// too many: in the benchmark, a shopping cart whose fixed wheels turned a push into
-    /// a faster roll swung its way ahead 7 cm closer to a shelf per 50 ms step, from
-    /// 13 cm to 6 cm to contact, and the guard that stopped it at contact ahead left it
-    /// rolling on into the shelf (the warehouse, trial 6; docs/results.md). The clearance
-    /// ahead is measured 10 cm beyond the guard distance for it. Like the look-ahead, it
+    /// too many: in the benchmark (the shopping cart in the warehouse, trial 6, at c189e07;
+    /// docs/results.md), a cart whose fixed wheels turned a push into a faster roll, and
+    /// turned it, swung its way ahead from 13 cm to 6 cm from a shelf in one 50 ms step and
+    /// into it in the next; the guard stopped it then, and it rolled on into the shelf.
+    /// The clearance ahead is measured up to 10 cm beyond the guard distance for the
+    /// trend, so the trend sees falls of up to 10 cm per observation. Like the look-ahead, it
     /// reads single observations: on a real robot, noise in the observed poses makes the
     /// way ahead jitter, and each jitter toward the furniture looks like a trend.
     #[serde(default = "default_true")]
     pub guard_trend: bool,
-    /// End the run ([`Failure::EscapeGuarded`]) when the guard stops an escape push
-    /// (`true`, the default), instead of re-planning and escaping on. An escape is made
-    /// where no push passes the strict checks, with checks relaxed to get the object out
-    /// ([`ExecuteConfig::escape`]); the guard stopping one says that even those outcomes
-    /// do not hold where the object is. Escaping on from there walked objects along a wall
+    /// End the run ([`Failure::EscapeGuarded`]) when the guard stops an escape push, for
+    /// the object or for the robot (`true`, the default), instead of re-planning and
+    /// escaping on. An escape is made where no push passes the strict checks, with checks
+    /// relaxed to get the object out ([`ExecuteConfig::escape`]); the guard stopping one
+    /// says that even those outcomes do not hold where the object is (or that the robot
+    /// has no room to push there). An escape from beside a wall is watched at the object's
+    /// present pose, with 5 mm of slack. Escaping on from there walked objects along a wall
     /// a few centimetres per push, each stopped by the guard, until one rolled into it: in
     /// a benchmark run, the tray cart in the warehouse (trial 4) made 7 guarded escape
     /// pushes in a row, its centre 26 cm nearer the wall, and the last one touched it.
@@ -422,7 +426,9 @@ pub enum ReplanReason {
     Escaped,
     /// A push was stopped short because the object or the robot came too close to an
     /// obstacle (see [`ExecuteConfig::guard_m`]; [`ExecuteConfig::track_after_guard`] says
-    /// when execution goes on along the plan instead).
+    /// when execution goes on along the plan instead, and
+    /// [`ExecuteConfig::end_after_guarded_escape`] when an escape push stopped ends the
+    /// run).
     Guarded,
 }
 
@@ -657,6 +663,11 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             break;
         }
         step_clear_if_stuck(world, planners, cfg, observer)?;
+        // Plans (and their first transits) start from where the robot stands still: after
+        // a transit stopped short (the object moved, or a waypoint timed out) it may still
+        // be rolling.
+        let radius = planners.first().map_or(0.0, |p| p.robot_radius());
+        stop_robot(world, radius, cfg.drive.dt_secs, observer).map_err(Error::world)?;
         let obs = world.observe();
         let (strict, escape) = match planners.split_last() {
             Some((last, rest)) if cfg.escape && !rest.is_empty() => (rest, Some(*last)),
@@ -1339,40 +1350,10 @@ fn back_off<W: World, O: Observer + ?Sized>(
             )
             .map_err(Error::world)?;
         }
-        stop_robot(world, planner.robot_radius(), cfg.drive.dt_secs, observer)?;
-    }
-    Ok(())
-}
-
-/// How far any point of the robot's footprint may still move in one control period,
-/// metres, for it to count as stopped ([`stop_robot`]).
-const ROBOT_REST_STEP_M: f64 = 0.5e-3;
-
-/// The longest wait for the robot to stop ([`stop_robot`]), seconds.
-const ROBOT_STOP_SECS: f64 = 1.0;
-
-/// Commands the robot to stop and waits until it has: until it moves less than
-/// [`ROBOT_REST_STEP_M`] in one period, at most [`ROBOT_STOP_SECS`]. A base's velocity
-/// servo lags its commands: in exp-sim, a robot backing off at 0.24 m/s rolls on about
-/// 3 cm after its last command (1 m/s^2), and a transit planned from where it stood at that
-/// command starts 3 cm short of where the robot really is, beside the furniture it backed
-/// toward (a robot contact in the benchmark: the shopping cart in the cafeteria, trial 0,
-/// with the guard's trend on).
-fn stop_robot<W: World, O: Observer + ?Sized>(
-    world: &mut W,
-    radius: f64,
-    dt_secs: f64,
-    observer: &mut O,
-) -> Result<()> {
-    let steps = (ROBOT_STOP_SECS / dt_secs).ceil().max(1.0) as usize;
-    let mut last = world.observe().robot;
-    for _ in 0..steps {
-        step(world, Action::stop(), dt_secs, observer).map_err(Error::world)?;
-        let now = world.observe().robot;
-        if now.distance(&last) + now.angle_to(&last) * radius < ROBOT_REST_STEP_M {
-            break;
-        }
-        last = now;
+        // The base's servo lags its commands: it rolls on a few centimetres (3 cm from
+        // 0.24 m/s in exp-sim), and the next transit is planned from where it stops.
+        stop_robot(world, planner.robot_radius(), cfg.drive.dt_secs, observer)
+            .map_err(Error::world)?;
     }
     Ok(())
 }
@@ -1397,8 +1378,9 @@ fn backoff_distance(
         .find(|&d| planner.robot_clear_of_object(&back(d), &here.object))
         .unwrap_or(cfg.backoff_m + 0.3);
     let n = (wanted / 0.02).ceil().max(1.0) as usize;
-    // The robot coasts on a little after the last command: it keeps a margin from the
-    // obstacles behind it, or what it has if that is less.
+    // The robot rolls on after the last command (3 cm from 0.24 m/s in exp-sim; `back_off`
+    // waits for it): it keeps a margin from the obstacles behind it, or what it has if that
+    // is less.
     let margin = |d: f64| planner.robot_clearance(&back(d), BACKOFF_MARGIN_M);
     let needed = margin(0.0) - 1e-9;
     (1..=n)
@@ -1411,8 +1393,9 @@ fn backoff_distance(
 }
 
 /// The clearance from the obstacles that the robot's footprint keeps when it backs off
-/// after a push (or does not lose, if it has less), metres: the robot coasts a centimetre
-/// or two past its last command.
+/// after a push (or does not lose, if it has less), metres: the robot rolls on past its
+/// last command (3 cm from the back-off's 0.24 m/s in exp-sim, and the margin is measured
+/// at the distance commanded, which the lagging robot covers in all).
 const BACKOFF_MARGIN_M: f64 = 0.03;
 
 /// A push carried out, or stopped short by the guard.
@@ -2287,8 +2270,9 @@ mod tests {
 
     /// The guard's trend stops a push closing in on the furniture one observation before
     /// the clearance ahead is under the guard distance: at any steady speed toward a wall,
-    /// the trend trips exactly one observation before the guard without it, and an object
-    /// moving away from the wall or along it trips neither.
+    /// the trend trips exactly one observation before the guard without it. An object 4 cm
+    /// from the wall (within the trend's reach) going away from it or along it does not
+    /// trip it.
     #[test]
     fn the_guards_trend_stops_a_push_one_observation_early() {
         let planner = kinematic_planner(
@@ -2297,8 +2281,8 @@ mod tests {
         let robot = Se2::<Global, Robot>::new_unchecked(1.2, 3.0, 0.0);
         let dt = 0.05;
         // The first observation at which the guard trips, for an object starting at `x0`
-        // and moving at `v` (x and y), if it does within 400 observations.
-        let first_trip = |trend: bool, x0: f64, v: [f64; 2]| {
+        // and moving at `v` (x and y), if it does within `n` observations.
+        let first_trip = |trend: bool, x0: f64, v: [f64; 2], n: usize| {
             let cfg = ExecuteConfig {
                 guard_lookahead_s: Some(1.0),
                 guard_trend: trend,
@@ -2310,21 +2294,27 @@ mod tests {
                 object: pose(x0 + v[0] * dt * i as f64, 3.0 + v[1] * dt * i as f64, 0.0),
             };
             let mut guard = PushGuard::new(&planner, &at(0), &cfg).unwrap();
-            (1..400).find(|&i| guard.tripped(&at(i)))
+            (1..n).find(|&i| guard.tripped(&at(i)))
         };
         // The wall's face is at x = 4.99; the object is a 0.66 m square.
         for v in [0.02, 0.05, 0.1, 0.2, 0.3, 0.5, 1.0] {
             // Its face starts 0.3 m farther than it looks ahead (1 s at `v`), and a part
             // of a step more, so that no observation lands on the guard distance itself.
             let x0 = 4.99 - 0.33 - 0.3 - v - 0.37 * v * dt;
-            let plain = first_trip(false, x0, [v, 0.0]).unwrap();
-            let trend = first_trip(true, x0, [v, 0.0]).unwrap();
-            assert!(plain > 4, "{v} m/s: {plain}");
+            let plain = first_trip(false, x0, [v, 0.0], 400).unwrap();
+            let trend = first_trip(true, x0, [v, 0.0], 400).unwrap();
+            // The window is full at the fourth observation, the trend's first at the fifth.
+            assert!(plain > 5, "{v} m/s: {plain}");
             assert_eq!(trend + 1, plain, "{v} m/s toward the wall");
         }
-        // 10 cm from the wall, going 0.4 m away from it or along it.
-        for v in [[-0.02, 0.0], [0.0, 0.02]] {
-            assert_eq!(first_trip(true, 4.99 - 0.33 - 0.1, v), None, "{v:?} m/s");
+        // 4 cm from the wall, for 2 s: going away from it at 0.1 m/s (its clearance ahead
+        // rising 5 mm per observation), or along it at 0.3 m/s.
+        for v in [[-0.1, 0.0], [0.0, 0.3]] {
+            assert_eq!(
+                first_trip(true, 4.99 - 0.33 - 0.04, v, 40),
+                None,
+                "{v:?} m/s"
+            );
         }
     }
 

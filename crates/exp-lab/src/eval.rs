@@ -64,7 +64,8 @@ pub enum Variant {
     /// guard).
     NoGuard,
     /// The guard watches where the object is only, not where it is heading
-    /// ([`exp_behave::execute::ExecuteConfig::guard_lookahead_s`] `Some(0.0)`).
+    /// ([`exp_behave::execute::ExecuteConfig::guard_lookahead_s`] `Some(0.0)`; the
+    /// trend of the way ahead goes with it, see [`Variant::NoTrend`]).
     NoLookahead,
     /// The guard stops a push when its clearance ahead is under the guard distance only,
     /// not already when it is falling fast enough to be there at the next observation
@@ -77,11 +78,14 @@ pub enum Variant {
     /// clear of the furniture, instead of re-planning
     /// ([`exp_behave::execute::ExecuteConfig::track_after_guard`]).
     TrackAfterGuard,
+    /// After an escape push that the guard stops, re-plan and escape on instead of ending
+    /// the run ([`exp_behave::execute::ExecuteConfig::end_after_guarded_escape`] off).
+    EscapeOnAfterGuard,
 }
 
 impl Variant {
     /// All variants, full first.
-    pub const ALL: [Variant; 13] = [
+    pub const ALL: [Variant; 14] = [
         Variant::Full,
         Variant::NoSigma,
         Variant::NoReplan,
@@ -95,6 +99,7 @@ impl Variant {
         Variant::NoTrend,
         Variant::SevenSigma,
         Variant::TrackAfterGuard,
+        Variant::EscapeOnAfterGuard,
     ];
 
     /// The name used in reports.
@@ -114,6 +119,7 @@ impl Variant {
             Variant::NoTrend => "no-trend",
             Variant::SevenSigma => "seven-sigma",
             Variant::TrackAfterGuard => "track-after-guard",
+            Variant::EscapeOnAfterGuard => "escape-on-after-guard",
         }
     }
 
@@ -143,6 +149,7 @@ impl Variant {
             Variant::NoTrend => opts.execute.guard_trend = false,
             Variant::SevenSigma => opts.planner.sigma_surface = false,
             Variant::TrackAfterGuard => opts.execute.track_after_guard = true,
+            Variant::EscapeOnAfterGuard => opts.execute.end_after_guarded_escape = false,
         }
     }
 }

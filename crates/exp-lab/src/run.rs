@@ -34,7 +34,9 @@ pub struct RunOptions {
     /// points (`kappa = 0`, at sqrt(3) standard deviations, not `planner.sigma`'s 3) of the
     /// learned outcome widened by the monitoring floor as in `planner`, with the bare
     /// footprint. An object that strayed next to a wall or a table is moved out by one
-    /// push: of those these checks pass, preferably one after which some push passes the
+    /// push (an escape push the guard stops ends the run:
+    /// [`exp_behave::execute::ExecuteConfig::end_after_guarded_escape`]): of those these
+    /// checks pass, preferably one after which some push passes the
     /// planners' checks, then the one that ends farthest from the obstacles.
     /// Measured side by side on the 240-pair benchmark (its earlier, index-keyed draw; see
     /// docs/results.md): without the

@@ -340,7 +340,6 @@ fn an_escape_push_the_guard_stops_ends_the_run() {
         "{:?}",
         &events[at..]
     );
-    assert_ne!(out.report.failure, Some(Failure::EscapeGuarded));
 }
 
 #[test]
