@@ -266,8 +266,9 @@ pub struct ExecuteConfig {
     /// a few centimetres per push, each stopped by the guard, until one rolled into it: in
     /// a benchmark run, the tray cart in the warehouse (trial 4) made 7 guarded escape
     /// pushes in a row, its centre 26 cm nearer the wall, and the last one touched it.
-    /// Replayed, none of the benchmark's successful runs made a guarded escape push
-    /// (docs/results.md).
+    /// Measured on the benchmark's 240 runs (seed 1, d8fca06 against the same method
+    /// with this off): 33 runs made a guarded escape push, and 1 of them reached the goal
+    /// afterwards (docs/results.md).
     #[serde(default = "default_true")]
     pub end_after_guarded_escape: bool,
 }
