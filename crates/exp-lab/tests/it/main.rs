@@ -190,6 +190,22 @@ fn every_executed_push_is_safe_from_where_the_object_really_was() {
     }
 }
 
+/// A passage 0.9 m wide and 2 m long that opens into the room, 10 cm from the map's edge,
+/// with the chair's start in it and its goal in the room.
+fn passage() -> (Map, Se2<Global, Object>, Se2<Global, Object>) {
+    let half = 0.45;
+    let room = map(&format!(
+        "[[obstacles]]\nkind = \"box\"\ncenter = [1.1, {lo}]\nsize = [2.0, {h}]\n\
+         [[obstacles]]\nkind = \"box\"\ncenter = [1.1, {hi}]\nsize = [2.0, {h}]\n",
+        lo = (3.0 - half) / 2.0,
+        hi = 6.0 - (3.0 - half) / 2.0,
+        h = 3.0 - half,
+    ));
+    let start = Se2::new(1.3, 3.0, 0.0).unwrap();
+    let goal = Se2::new(7.1, 3.0, 0.0).unwrap();
+    (room, start, goal)
+}
+
 #[test]
 fn an_object_hemmed_in_a_narrow_passage_is_moved_on_by_escape_pushes() {
     use exp_behave::execute::{Event, Failure, ReplanReason};
@@ -201,16 +217,7 @@ fn an_object_hemmed_in_a_narrow_passage_is_moved_on_by_escape_pushes() {
     // checks (at sqrt(3) standard deviations): the run goes on instead of ending.
     // The passage begins 10 cm from the map's edge, so that the robot has room to start
     // behind the chair (its disc keeps 2 cm from the bounds).
-    let half = 0.45;
-    let room = map(&format!(
-        "[[obstacles]]\nkind = \"box\"\ncenter = [1.1, {lo}]\nsize = [2.0, {h}]\n\
-         [[obstacles]]\nkind = \"box\"\ncenter = [1.1, {hi}]\nsize = [2.0, {h}]\n",
-        lo = (3.0 - half) / 2.0,
-        hi = 6.0 - (3.0 - half) / 2.0,
-        h = 3.0 - half,
-    ));
-    let start: Se2<Global, Object> = Se2::new(1.3, 3.0, 0.0).unwrap();
-    let goal: Se2<Global, Object> = Se2::new(7.1, 3.0, 0.0).unwrap();
+    let (room, start, goal) = passage();
     let mut strict_only = RunOptions {
         seed: 3,
         escape_sigma: None,
@@ -285,16 +292,7 @@ fn an_escape_push_the_guard_stops_ends_the_run() {
     use exp_behave::execute::{Event, Failure, ReplanReason};
     use exp_lab::run::{RunOptions, run};
     let (spec, library) = small_chair_library();
-    let half = 0.45;
-    let room = map(&format!(
-        "[[obstacles]]\nkind = \"box\"\ncenter = [1.1, {lo}]\nsize = [2.0, {h}]\n\
-         [[obstacles]]\nkind = \"box\"\ncenter = [1.1, {hi}]\nsize = [2.0, {h}]\n",
-        lo = (3.0 - half) / 2.0,
-        hi = 6.0 - (3.0 - half) / 2.0,
-        h = 3.0 - half,
-    ));
-    let start: Se2<Global, Object> = Se2::new(1.3, 3.0, 0.0).unwrap();
-    let goal: Se2<Global, Object> = Se2::new(7.1, 3.0, 0.0).unwrap();
+    let (room, start, goal) = passage();
     let mut opts = RunOptions {
         seed: 3,
         ..RunOptions::default()
