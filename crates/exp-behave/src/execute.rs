@@ -2320,7 +2320,8 @@ mod tests {
     }
 
     /// A world whose object slides at a set velocity until a set time, whatever the robot
-    /// does, and whose robot moves exactly as commanded.
+    /// does, and whose robot moves exactly as commanded, or with `lag` its velocity (in its
+    /// own frame, not turning) follows the command at most 1 m/s^2, like exp-sim's servo.
     struct Sliding {
         t: f64,
         robot: Se2<Global, Robot>,
@@ -2328,6 +2329,8 @@ mod tests {
         cmd: Action,
         velocity: [f64; 2],
         until_secs: f64,
+        /// With a lagging robot, its velocity.
+        lag: Option<[f64; 2]>,
     }
 
     impl World for Sliding {
@@ -2344,7 +2347,15 @@ mod tests {
         }
         fn advance(&mut self, dt: f64) -> std::result::Result<(), Self::Error> {
             let c = self.cmd;
-            self.robot = self.robot * Se2::new_unchecked(c.vx * dt, c.vy * dt, c.vtheta * dt);
+            if let Some(v) = &mut self.lag {
+                let (ex, ey) = (c.vx - v[0], c.vy - v[1]);
+                let e = ex.hypot(ey);
+                let k = if e > 1.0 * dt { 1.0 * dt / e } else { 1.0 };
+                *v = [v[0] + k * ex, v[1] + k * ey];
+                self.robot = self.robot * Se2::new_unchecked(v[0] * dt, v[1] * dt, 0.0);
+            } else {
+                self.robot = self.robot * Se2::new_unchecked(c.vx * dt, c.vy * dt, c.vtheta * dt);
+            }
             if self.t < self.until_secs - 1e-9 {
                 let o = self.object;
                 self.object = Se2::new_unchecked(
@@ -2384,6 +2395,7 @@ mod tests {
                 cmd: Action::stop(),
                 velocity,
                 until_secs: 0.5,
+                lag: None,
             };
             let mut actions = vec![Action::new(0.01, 0.0, 0.0).unwrap(); pushing];
             actions.extend(std::iter::repeat_n(Action::stop(), 14 - pushing));
@@ -2467,41 +2479,6 @@ mod tests {
         assert_eq!(backoff_distance(&open, &here, &off), 0.0);
     }
 
-    /// A world whose robot's velocity follows its command at most 1 m/s^2 (like exp-sim's
-    /// servo), and whose object stays put.
-    struct Lagging {
-        t: f64,
-        robot: Se2<Global, Robot>,
-        object: Se2<Global, Object>,
-        cmd: Action,
-        /// The robot's velocity in its own frame.
-        v: [f64; 2],
-    }
-
-    impl World for Lagging {
-        type Error = std::convert::Infallible;
-        fn observe(&self) -> exp_core::Observation {
-            exp_core::Observation {
-                time_secs: self.t,
-                robot: self.robot,
-                object: self.object,
-            }
-        }
-        fn command(&mut self, action: Action) {
-            self.cmd = action;
-        }
-        fn advance(&mut self, dt: f64) -> std::result::Result<(), Self::Error> {
-            let (ex, ey) = (self.cmd.vx - self.v[0], self.cmd.vy - self.v[1]);
-            let e = ex.hypot(ey);
-            let k = if e > 1.0 * dt { 1.0 * dt / e } else { 1.0 };
-            self.v = [self.v[0] + k * ex, self.v[1] + k * ey];
-            self.robot = self.robot
-                * Se2::<Robot, Robot>::new_unchecked(self.v[0] * dt, self.v[1] * dt, 0.0);
-            self.t += dt;
-            Ok(())
-        }
-    }
-
     /// Backing off waits for a lagging robot to stop: where it stands when backing off
     /// returns is where it stays, so the next transit starts from there. Its last command
     /// leaves it rolling on 2-3 cm (0.24 m/s, 1 m/s^2), and all of that is in the
@@ -2512,12 +2489,14 @@ mod tests {
         let cfg = ExecuteConfig::default();
         let object = pose(4.0, 3.0, 0.0);
         let robot = Se2::<Global, Robot>::new_unchecked(4.0 - 0.33 - 0.25 - 0.005, 3.0, 0.0);
-        let mut world = Lagging {
+        let mut world = Sliding {
             t: 0.0,
             robot,
             object,
             cmd: Action::stop(),
-            v: [0.0, 0.0],
+            velocity: [0.0; 2],
+            until_secs: 0.0,
+            lag: Some([0.0; 2]),
         };
         let here = world.observe();
         let d = backoff_distance(&planner, &here, &cfg);
@@ -2577,6 +2556,7 @@ mod tests {
                 cmd: Action::stop(),
                 velocity: [0.0; 2],
                 until_secs: 0.0,
+                lag: None,
             };
             let now = world.observe();
             let mut turned_close = false;
