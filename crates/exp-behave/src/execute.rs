@@ -222,8 +222,8 @@ pub struct ExecuteConfig {
     /// look-ahead over the window (10 sigma at 1.4 s) in the pose looked at.
     #[serde(default)]
     pub guard_lookahead_s: Option<f64>,
-    /// After a guarded stop, go on along the plan (`true`; with tracking on) instead of
-    /// re-planning (`false`, the default), if the object rests clear of the furniture: at
+    /// After a guarded stop, go on along the plan (`true`, the default; with tracking on)
+    /// instead of re-planning (`false`), if the object rests clear of the furniture: at
     /// least [`ExecuteConfig::guard_m`] plus 5 mm away, so that the next push's guard keeps
     /// the whole guard distance and looks ahead (if [`ExecuteConfig::guard_lookahead_s`] is
     /// not 0), instead of allowing its slack closer. The next push is then chosen as after
@@ -234,13 +234,16 @@ pub struct ExecuteConfig {
     /// is not tested against its learned outcome (it did not end where the experience
     /// ended).
     ///
-    /// Off by default: going on trusts the library again right where it was just wrong.
-    /// In a test world whose pushes slide toward a wall unlike their learned outcomes, the
-    /// push chosen after the stop slides the same way, and the guard, which estimates the
-    /// object's velocity only once 0.2 s of the push have passed, stops it too late for its
-    /// coast; a re-plan from there chose other pushes. The benchmark's `track-after-guard`
-    /// variant measures it (docs/results.md).
-    #[serde(default)]
+    /// Measured on the benchmark's 480 runs (seeds 1 and 2, at d9ae191, against the same
+    /// build re-planning after every stop; docs/results.md): 387 successes against 379
+    /// (18 won, 10 lost), no contact against 1, and 10.8 re-plans per run against 13.8.
+    /// Going on trusts the library again right where it was just wrong, and a world can
+    /// punish that: in a test world whose pushes all slide toward a wall unlike their
+    /// learned outcomes, and whose object coasts farther than the 2 cm the stop leaves it
+    /// from the wall, the push chosen after the stop slides the same way and coasts into
+    /// the wall, where a re-plan from there chose other pushes. The benchmark's
+    /// `replan-after-guard` variant measures it.
+    #[serde(default = "default_true")]
     pub track_after_guard: bool,
     /// The guard also stops a push whose clearance along the way ahead is falling so fast
     /// that, at the rate it fell since the last observation, it would be under the guard
@@ -271,6 +274,19 @@ pub struct ExecuteConfig {
     /// afterwards (docs/results.md).
     #[serde(default = "default_true")]
     pub end_after_guarded_escape: bool,
+    /// An escape push does not use an experience the guard stopped since the object last
+    /// made an unguarded push (`true`, the default): the guard stopping it says that from
+    /// here its object, or its robot, heads into the furniture, and the object rests nearer
+    /// that furniture now.
+    /// In the benchmark (the tray cart in the maze, trial 1, at 0a75450, which re-planned
+    /// after every guarded stop; docs/results.md) the escape push after a guarded push was
+    /// the same experience from 20 cm farther along; the guard stopped it too, and the cart
+    /// rolled on into the map's edge. With the rule that run ends without a contact; with
+    /// [`ExecuteConfig::track_after_guard`] on as well, the rule changed none of the
+    /// benchmark's 480 runs (seeds 1 and 2). The benchmark's `escape-repeats-guarded`
+    /// variant turns it off.
+    #[serde(default = "default_true")]
+    pub escape_avoids_guarded: bool,
 }
 
 /// The window over which the guard estimates the object's velocity
@@ -356,9 +372,10 @@ impl Default for ExecuteConfig {
             escape: false,
             guard_m: default_guard(),
             guard_lookahead_s: None,
-            track_after_guard: false,
+            track_after_guard: true,
             guard_trend: true,
             end_after_guarded_escape: true,
+            escape_avoids_guarded: true,
         }
     }
 }
@@ -657,6 +674,9 @@ pub fn execute<W: World, O: Observer + ?Sized>(
     // transit could be planned from) found that transit blocked: the next plan from the same
     // spot must include it, or it would be the same plan again.
     let mut transit_required = false;
+    // The experiences the guard stopped since the object's last unguarded push (see
+    // [`ExecuteConfig::escape_avoids_guarded`]).
+    let mut guarded_here: Vec<u32> = Vec::new();
     'replan: loop {
         let obs = world.observe();
         if at_goal(&obs.object) {
@@ -694,12 +714,17 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                 break;
             }
             let strict_last = strict.last().copied().unwrap_or(escape);
+            let avoid: &[u32] = if cfg.escape_avoids_guarded {
+                &guarded_here
+            } else {
+                &[]
+            };
             let found = escape_push(
                 world,
-                escape,
-                strict_last,
+                (escape, strict_last),
                 library,
                 &goal,
+                avoid,
                 cfg,
                 rng,
                 observer,
@@ -709,6 +734,7 @@ pub fn execute<W: World, O: Observer + ?Sized>(
                 Some((chosen, PushOutcome::Pushed(pushed))) => {
                     report.pushes += 1;
                     transit_required = false;
+                    note_guarded(&mut guarded_here, chosen, pushed.guarded);
                     record_push(&mut report, library, chosen, &pushed, None, &floor, cfg)?;
                     if at_goal(&pushed.after.object) {
                         report.failure = None;
@@ -838,6 +864,7 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             };
             report.pushes += 1;
             pushes_this_plan += 1;
+            note_guarded(&mut guarded_here, chosen, pushed.guarded);
             if Some(chosen) != planned {
                 report.tracking_pushes += 1;
             }
@@ -1532,6 +1559,16 @@ fn choose_pushes(
         .collect()
 }
 
+/// Keeps `guarded` (see [`ExecuteConfig::escape_avoids_guarded`]) up to date after a push
+/// of `experience`: added to it when the guard stopped the push, and cleared when not.
+fn note_guarded(guarded: &mut Vec<u32>, experience: u32, stopped: bool) {
+    if !stopped {
+        guarded.clear();
+    } else if !guarded.contains(&experience) {
+        guarded.push(experience);
+    }
+}
+
 /// How far from the obstacles an escape push's mean outcome counts as clear, metres: among
 /// pushes that get the object at least this far, the one ending nearest the goal wins.
 const ESCAPE_CLEARANCE_M: f64 = 0.5;
@@ -1542,14 +1579,15 @@ const ESCAPE_CLEARANCE_M: f64 = 0.5;
 /// object is out), then the rest; in each group, the one whose mean outcome is farthest
 /// from the obstacles (up to [`ESCAPE_CLEARANCE_M`]; then nearest the goal) first. The
 /// next ([`ExecuteConfig::push_alternatives`] in all) is tried when no transit reaches
-/// its start. `None`: no push passes, or no transit reaches any of them, and nothing moved.
+/// its start. The experiences in `avoid` are not used. `None`: no push passes, or no
+/// transit reaches any of them, and nothing moved.
 #[allow(clippy::too_many_arguments)]
 fn escape_push<W: World, O: Observer + ?Sized>(
     world: &mut W,
-    escape: &ExpRrtPlanner,
-    strict: &ExpRrtPlanner,
+    (escape, strict): (&ExpRrtPlanner, &ExpRrtPlanner),
     library: &Library,
     goal: &Se2<Global, Object>,
+    avoid: &[u32],
     cfg: &ExecuteConfig,
     rng: &mut DetRng,
     observer: &mut O,
@@ -1559,7 +1597,7 @@ fn escape_push<W: World, O: Observer + ?Sized>(
     let mut ranked: Vec<(bool, f64, f64, u32)> = escape
         .projected_means(&here)
         .into_iter()
-        .filter(|(id, _)| escape.check_push(*id, &here) == Some(true))
+        .filter(|(id, _)| !avoid.contains(id) && escape.check_push(*id, &here) == Some(true))
         .map(|(id, mean)| {
             let out = strict_pushes
                 .iter()

@@ -79,11 +79,11 @@ struct EvalArgs {
     jobs: Option<usize>,
     /// Configurations, comma-separated: full, no-sigma, no-replan, with-variance-filter,
     /// no-tracking, no-outcome-floor, no-escape, no-guide, no-guard, no-lookahead, no-trend,
-    /// seven-sigma, track-after-guard, escape-on-after-guard.
+    /// seven-sigma, replan-after-guard, escape-on-after-guard, escape-repeats-guarded.
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "full,no-sigma,no-replan,with-variance-filter,no-tracking,no-outcome-floor,no-escape,no-guide,no-guard,no-lookahead,no-trend,seven-sigma,track-after-guard,escape-on-after-guard"
+        default_value = "full,no-sigma,no-replan,with-variance-filter,no-tracking,no-outcome-floor,no-escape,no-guide,no-guard,no-lookahead,no-trend,seven-sigma,replan-after-guard,escape-on-after-guard,escape-repeats-guarded"
     )]
     variants: Vec<String>,
     /// Replays per sequence when learning.

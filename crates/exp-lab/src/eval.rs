@@ -74,18 +74,21 @@ pub enum Variant {
     /// The outcome checked at the paper's 7 sigma points only, not also at the 20 points
     /// of their ellipsoid between them ([`exp_rrt::ExpRrtConfig::sigma_surface`] off).
     SevenSigma,
-    /// After a guarded stop, go on along the plan with tracking where the object rests
-    /// clear of the furniture, instead of re-planning
-    /// ([`exp_behave::execute::ExecuteConfig::track_after_guard`]).
-    TrackAfterGuard,
+    /// Re-plan after every guarded stop, instead of going on along the plan with tracking
+    /// where the object rests clear of the furniture
+    /// ([`exp_behave::execute::ExecuteConfig::track_after_guard`] off).
+    ReplanAfterGuard,
     /// After an escape push that the guard stops, re-plan and escape on instead of ending
     /// the run ([`exp_behave::execute::ExecuteConfig::end_after_guarded_escape`] off).
     EscapeOnAfterGuard,
+    /// An escape push may use an experience the guard just stopped
+    /// ([`exp_behave::execute::ExecuteConfig::escape_avoids_guarded`] off).
+    EscapeRepeatsGuarded,
 }
 
 impl Variant {
     /// All variants, full first.
-    pub const ALL: [Variant; 14] = [
+    pub const ALL: [Variant; 15] = [
         Variant::Full,
         Variant::NoSigma,
         Variant::NoReplan,
@@ -98,8 +101,9 @@ impl Variant {
         Variant::NoLookahead,
         Variant::NoTrend,
         Variant::SevenSigma,
-        Variant::TrackAfterGuard,
+        Variant::ReplanAfterGuard,
         Variant::EscapeOnAfterGuard,
+        Variant::EscapeRepeatsGuarded,
     ];
 
     /// The name used in reports.
@@ -118,8 +122,9 @@ impl Variant {
             Variant::NoLookahead => "no-lookahead",
             Variant::NoTrend => "no-trend",
             Variant::SevenSigma => "seven-sigma",
-            Variant::TrackAfterGuard => "track-after-guard",
+            Variant::ReplanAfterGuard => "replan-after-guard",
             Variant::EscapeOnAfterGuard => "escape-on-after-guard",
+            Variant::EscapeRepeatsGuarded => "escape-repeats-guarded",
         }
     }
 
@@ -148,8 +153,9 @@ impl Variant {
             Variant::NoLookahead => opts.execute.guard_lookahead_s = Some(0.0),
             Variant::NoTrend => opts.execute.guard_trend = false,
             Variant::SevenSigma => opts.planner.sigma_surface = false,
-            Variant::TrackAfterGuard => opts.execute.track_after_guard = true,
+            Variant::ReplanAfterGuard => opts.execute.track_after_guard = false,
             Variant::EscapeOnAfterGuard => opts.execute.end_after_guarded_escape = false,
+            Variant::EscapeRepeatsGuarded => opts.execute.escape_avoids_guarded = false,
         }
     }
 }

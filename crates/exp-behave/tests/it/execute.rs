@@ -237,15 +237,16 @@ fn assert_guarded_short_of_the_wall(
     went_on
 }
 
-/// With `track_after_guard`, execution goes on along its plan after a guarded stop where
-/// the object rests clear of the wall, and re-plans when the next push is stopped too
-/// ([`run_beside_a_wall`] checks that law for every stop). By default, and where the
-/// object rests nearer the wall, every stop re-plans. (In this world, whose pushes slide
-/// unlike their learned outcomes, going on walks the object into the wall: the reason it
-/// is off by default; so only the default is held to the guard's bounds, by
+/// With `track_after_guard` (the default), execution goes on along its plan after a
+/// guarded stop where the object rests clear of the wall, and re-plans when the next push
+/// is stopped too ([`run_beside_a_wall`] checks that law for every stop); where the object
+/// rests nearer the wall, and with it off, every stop re-plans. (In this world, whose
+/// pushes slide unlike their learned outcomes, going on walks the object into the wall, as
+/// the option's documentation says; so the guard's bounds are held with it off, by
 /// [`a_guard_that_looks_ahead_stops_a_coasting_object_short_of_the_wall`].)
 #[test]
-fn after_a_guarded_stop_the_run_goes_on_along_its_plan_only_if_asked() {
+fn after_a_guarded_stop_the_run_goes_on_along_its_plan_where_the_object_rests_clear() {
+    assert!(ExecuteConfig::default().track_after_guard);
     let guard = ExecuteConfig::default().guard_m;
     let (_, _, guarded, _, pushed_on) = run_beside_a_wall(guard, Some(1.0), 0.4, true);
     assert!(guarded > 0, "the guard never re-planned");

@@ -340,6 +340,65 @@ fn an_escape_push_the_guard_stops_ends_the_run() {
     );
 }
 
+/// No escape push uses an experience the guard stopped since the object's last unguarded
+/// push (`escape_avoids_guarded`, the default): the chair in the passage with the 30 cm
+/// guard of the test above, escaping on after guarded escapes
+/// (`end_after_guarded_escape` off). Without the rule an escape push repeats the
+/// experience just stopped. (Here the repeats crawl the chair out of the passage and the
+/// run without the rule reaches the goal: a guard wider than the passage stops pushes
+/// that head along it.)
+#[test]
+fn an_escape_push_does_not_repeat_an_experience_the_guard_just_stopped() {
+    use exp_behave::execute::Event;
+    use exp_lab::run::{RunOptions, run};
+    let (spec, library) = small_chair_library();
+    let (room, start, goal) = passage();
+    let mut opts = RunOptions {
+        seed: 5,
+        ..RunOptions::default()
+    };
+    opts.execute.max_replans = 10;
+    opts.execute.guard_m = 0.3;
+    opts.execute.end_after_guarded_escape = false;
+    // The escape pushes that used an experience stopped since the last unguarded push, and
+    // how many escape pushes were made.
+    let repeats = |avoid: bool| {
+        let mut opts = opts.clone();
+        opts.execute.escape_avoids_guarded = avoid;
+        let mut lib = library.clone();
+        let out = run(&spec, &mut lib, &room, start, goal, &opts).unwrap();
+        assert_eq!(out.collisions, 0, "{:?}", out.collision_events);
+        let mut stopped: Vec<u32> = Vec::new();
+        let (mut repeated, mut escapes) = (0, 0);
+        for e in &out.report.events {
+            if let Event::Pushed {
+                experience,
+                escape,
+                guarded,
+                ..
+            } = e
+            {
+                escapes += usize::from(*escape);
+                repeated += usize::from(*escape && stopped.contains(experience));
+                if *guarded {
+                    stopped.push(*experience);
+                } else {
+                    stopped.clear();
+                }
+            }
+        }
+        (repeated, escapes)
+    };
+    let (repeated, escapes) = repeats(true);
+    assert!(escapes >= 2, "{escapes} escape pushes");
+    assert_eq!(repeated, 0, "of {escapes} escape pushes");
+    let (repeated, escapes) = repeats(false);
+    assert!(
+        repeated > 0,
+        "none of {escapes} escape pushes without the rule"
+    );
+}
+
 #[test]
 fn a_search_out_of_budget_where_the_object_rests_is_followed_by_an_escape_push() {
     use exp_behave::execute::{Event, Failure};
