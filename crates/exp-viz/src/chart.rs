@@ -20,7 +20,8 @@ pub fn bar_chart(
     values: &[Vec<f64>],
     y_max: Option<f64>,
 ) -> String {
-    let (w, h, left, bottom, top) = (760.0, 420.0, 70.0, 90.0, 40.0);
+    let (w, h, top) = (760.0, 420.0, 40.0);
+    let (left, bottom) = label_margins(categories, w);
     let plot_w = w - left - 20.0 - 150.0;
     let plot_h = h - top - bottom;
     let vmax = y_max.unwrap_or_else(|| {
@@ -81,6 +82,37 @@ pub fn bar_chart(
     }
     s.push_str("</svg>\n");
     s
+}
+
+/// The width and height of a category label of [`bar_chart`] (11 px, turned 30 degrees)
+/// from its anchor at its end, pixels: about 0.6 em per character.
+fn label_extent(label: &str) -> (f64, f64) {
+    let len = label.chars().count() as f64 * 11.0 * 0.6;
+    let (sin, cos) = 30.0_f64.to_radians().sin_cos();
+    (len * cos + 11.0 * sin, len * sin + 11.0 * cos)
+}
+
+/// The left and bottom margins of a [`bar_chart`] `w` pixels wide: at least 70 and 90, and
+/// enough that every category label, anchored under the middle of its group, stays inside
+/// the picture (the left margin at most half the width).
+fn label_margins(categories: &[String], w: f64) -> (f64, f64) {
+    let n = categories.len().max(1) as f64;
+    let mut left = 70.0_f64;
+    // The groups narrow as the margin grows: a few rounds settle it.
+    for _ in 0..4 {
+        let gw = (w - left - 20.0 - 150.0) / n;
+        left = categories
+            .iter()
+            .enumerate()
+            .map(|(i, c)| label_extent(c).0 - gw * (i as f64 + 0.5) + 4.0)
+            .fold(70.0, f64::max)
+            .min(w / 2.0);
+    }
+    let bottom = categories
+        .iter()
+        .map(|c| 16.0 + label_extent(c).1 + 4.0)
+        .fold(90.0, f64::max);
+    (left, bottom)
 }
 
 /// How a histogram divides its range into bins.
@@ -349,6 +381,8 @@ fn header(w: f64, h: f64, title: &str) -> String {
 }
 
 fn axes(s: &mut String, left: f64, top: f64, plot_w: f64, plot_h: f64, vmax: f64, y_label: &str) {
+    // The axis title beside the tick labels, however wide the margin.
+    let yx = (left - 54.0).max(16.0);
     let _ = writeln!(
         s,
         "<path d=\"M{left:.1},{top:.1} L{left:.1},{:.1} L{:.1},{:.1}\" stroke=\"#222\" fill=\"none\"/>",
@@ -375,7 +409,7 @@ fn axes(s: &mut String, left: f64, top: f64, plot_w: f64, plot_h: f64, vmax: f64
     }
     let _ = writeln!(
         s,
-        "<text x=\"16\" y=\"{:.1}\" {FONT} font-size=\"12\" text-anchor=\"middle\" transform=\"rotate(-90 16 {:.1})\">{}</text>",
+        "<text x=\"{yx:.1}\" y=\"{:.1}\" {FONT} font-size=\"12\" text-anchor=\"middle\" transform=\"rotate(-90 {yx:.1} {:.1})\">{}</text>",
         top + plot_h / 2.0,
         top + plot_h / 2.0,
         escape(y_label)

@@ -1,4 +1,5 @@
-//! Histogram bins: every finite sample is counted once, in the bin whose edges hold it.
+//! Charts: histogram bins (every finite sample is counted once, in the bin whose edges
+//! hold it), and bar-chart labels that stay inside the picture.
 
 use exp_viz::chart::{Bins, histogram};
 use proptest::prelude::*;
@@ -245,5 +246,70 @@ fn degenerate_ranges_are_labelled_at_their_ends_and_drawn() {
         let svg = histogram("t", "x", "n", &[1.0, 5e-324, 1e308, f64::NAN], bins);
         let labels = x_labels(&svg);
         assert!((2..=90).contains(&labels.len()), "{bins:?}: {labels:?}");
+    }
+}
+
+/// Every category label of a bar chart stays inside the picture, however long the names
+/// (as the fifteen variant names of the ablation chart are): each label's text, turned 30
+/// degrees and anchored at its end, reaches no further left than x = 0 and no lower than
+/// the picture's height, at about 0.6 em per character.
+#[test]
+fn bar_chart_labels_stay_inside_the_picture() {
+    use exp_viz::chart::bar_chart;
+    for names in [
+        vec!["full".to_owned(), "no-sigma".to_owned()],
+        [
+            "escape-on-after-guard",
+            "escape-repeats-guarded",
+            "full",
+            "no-escape",
+            "no-guard",
+            "no-guide",
+            "no-lookahead",
+            "no-outcome-floor",
+            "no-replan",
+            "no-sigma",
+            "no-tracking",
+            "no-trend",
+            "replan-after-guard",
+            "seven-sigma",
+            "with-variance-filter",
+        ]
+        .map(str::to_owned)
+        .to_vec(),
+    ] {
+        let values = vec![vec![0.5; names.len()]];
+        let svg = bar_chart("t", "y", &names, &["a".to_owned()], &values, Some(1.0));
+        let height: f64 = svg
+            .split("height=\"")
+            .nth(1)
+            .and_then(|r| r.split('"').next())
+            .and_then(|v| v.parse().ok())
+            .unwrap();
+        for name in &names {
+            let line = svg
+                .lines()
+                .find(|l| l.contains("rotate(-30") && l.contains(&format!(">{name}<")))
+                .unwrap_or_else(|| panic!("no label {name}"));
+            let num = |key: &str| -> f64 {
+                line.split(key)
+                    .nth(1)
+                    .unwrap()
+                    .split('"')
+                    .next()
+                    .unwrap()
+                    .parse()
+                    .unwrap()
+            };
+            let (x, y) = (num(" x=\""), num(" y=\""));
+            let len = name.chars().count() as f64 * 11.0 * 0.6;
+            let (sin, cos) = 30.0_f64.to_radians().sin_cos();
+            assert!(x - len * cos >= 0.0, "{name} reaches x = {}", x - len * cos);
+            assert!(
+                y + len * sin <= height,
+                "{name} reaches y = {}",
+                y + len * sin
+            );
+        }
     }
 }
