@@ -176,9 +176,10 @@ pub struct ExecuteConfig {
     /// usual and no escape is made); the escape should check with the bare footprint.
     #[serde(default)]
     pub escape: bool,
-    /// Guarded pushes (with monitoring on): a push stops at once, and execution re-plans
-    /// from where the object comes to rest ([`ReplanReason::Guarded`]; see also
-    /// [`ExecuteConfig::track_after_guard`]), when the object's or
+    /// Guarded pushes (with monitoring on): a push stops at once, and execution goes on
+    /// along the plan from where the object comes to rest, or re-plans from there
+    /// ([`ReplanReason::Guarded`]; see [`ExecuteConfig::track_after_guard`] for which),
+    /// when the object's or
     /// the robot's footprint comes closer than this to an obstacle or the map bounds,
     /// metres, and more than 5 mm closer than it was when the push began (so that a push
     /// planned to start beside a wall is not stopped for being there; one that starts
@@ -234,8 +235,9 @@ pub struct ExecuteConfig {
     /// is not tested against its learned outcome (it did not end where the experience
     /// ended).
     ///
-    /// Measured on the benchmark's 480 runs (seeds 1 and 2, at d9ae191, against the same
-    /// build re-planning after every stop; docs/results.md): 387 successes against 379
+    /// Measured on the benchmark's 480 runs (seeds 1 and 2, at d9ae191, against 0a75450's
+    /// runs of the same method re-planning after every stop; docs/results.md): 387
+    /// successes against 379
     /// (18 won, 10 lost), no contact against 1, and 10.8 re-plans per run against 13.8.
     /// Going on trusts the library again right where it was just wrong, and a world can
     /// punish that: in a test world whose pushes all slide toward a wall unlike their
@@ -281,7 +283,9 @@ pub struct ExecuteConfig {
     /// In the benchmark (the tray cart in the maze, trial 1, at 0a75450, which re-planned
     /// after every guarded stop; docs/results.md) the escape push after a guarded push was
     /// the same experience from 20 cm farther along; the guard stopped it too, and the cart
-    /// rolled on into the map's edge. With the rule that run ends without a contact; with
+    /// rolled on into the map's edge. With the rule that run ends without a contact. Where
+    /// every push the escape checks pass is one of those stopped, no escape is made and
+    /// the run ends as the strict planners left it ([`Failure::NoPlan`]). With
     /// [`ExecuteConfig::track_after_guard`] on as well, the rule changed none of the
     /// benchmark's 480 runs (seeds 1 and 2). The benchmark's `escape-repeats-guarded`
     /// variant turns it off.

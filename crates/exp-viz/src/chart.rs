@@ -97,17 +97,17 @@ fn label_extent(label: &str) -> (f64, f64) {
 /// the picture (the left margin at most half the width).
 fn label_margins(categories: &[String], w: f64) -> (f64, f64) {
     let n = categories.len().max(1) as f64;
-    let mut left = 70.0_f64;
-    // The groups narrow as the margin grows: a few rounds settle it.
-    for _ in 0..4 {
-        let gw = (w - left - 20.0 - 150.0) / n;
-        left = categories
-            .iter()
-            .enumerate()
-            .map(|(i, c)| label_extent(c).0 - gw * (i as f64 + 0.5) + 4.0)
-            .fold(70.0, f64::max)
-            .min(w / 2.0);
-    }
+    // Label `i` is anchored at x = left + gw (i + 0.5), with gw = (w - left - 170) / n, and
+    // reaches `extent` left of it: x - extent >= 4, solved for `left` (a = (i + 0.5) / n).
+    let left = categories
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let a = (i as f64 + 0.5) / n;
+            (label_extent(c).0 + 4.0 - (w - 170.0) * a) / (1.0 - a)
+        })
+        .fold(70.0, f64::max)
+        .min(w / 2.0);
     let bottom = categories
         .iter()
         .map(|c| 16.0 + label_extent(c).1 + 4.0)

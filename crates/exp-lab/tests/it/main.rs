@@ -360,8 +360,8 @@ fn an_escape_push_does_not_repeat_an_experience_the_guard_just_stopped() {
     opts.execute.max_replans = 10;
     opts.execute.guard_m = 0.3;
     opts.execute.end_after_guarded_escape = false;
-    // The escape pushes that used an experience stopped since the last unguarded push, and
-    // how many escape pushes were made.
+    // The escape pushes that used an experience stopped since the last unguarded push, how
+    // many escape pushes were made, and whether the run reached the goal.
     let repeats = |avoid: bool| {
         let mut opts = opts.clone();
         opts.execute.escape_avoids_guarded = avoid;
@@ -387,12 +387,14 @@ fn an_escape_push_does_not_repeat_an_experience_the_guard_just_stopped() {
                 }
             }
         }
-        (repeated, escapes)
+        (repeated, escapes, out.report.success)
     };
-    let (repeated, escapes) = repeats(true);
+    let (repeated, escapes, _) = repeats(true);
     assert!(escapes >= 2, "{escapes} escape pushes");
     assert_eq!(repeated, 0, "of {escapes} escape pushes");
-    let (repeated, escapes) = repeats(false);
+    let (repeated, escapes, success) = repeats(false);
+    // What the rule costs here: the repeats crawl the chair out, to the goal.
+    assert!(success, "without the rule");
     assert!(
         repeated > 0,
         "none of {escapes} escape pushes without the rule"

@@ -274,6 +274,8 @@ fn bar_chart_labels_stay_inside_the_picture() {
             "replan-after-guard",
             "seven-sigma",
             "with-variance-filter",
+            // Longer than any variant's name: the bottom margin grows for it.
+            "a-configuration-with-a-long-name",
         ]
         .map(str::to_owned)
         .to_vec(),
