@@ -41,6 +41,23 @@ pub fn parse_svg_path(s: &str) -> Result<std::path::PathBuf, String> {
     Ok(path)
 }
 
+/// Parses a configuration of the method by the name the benchmark reports it under
+/// (`full`, `no-sigma`, ...), with a message that lists the names.
+pub fn parse_variant(s: &str) -> anyhow::Result<exp_lab::eval::Variant> {
+    use anyhow::Context as _;
+    use exp_lab::eval::Variant;
+    Variant::ALL
+        .into_iter()
+        .find(|v| v.name() == s)
+        .with_context(|| {
+            let names: Vec<&str> = Variant::ALL.iter().map(|v| v.name()).collect();
+            format!(
+                "unknown variant `{s}` (expected one of {})",
+                names.join(", ")
+            )
+        })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

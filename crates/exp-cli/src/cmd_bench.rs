@@ -126,19 +126,6 @@ fn utc_now() -> String {
     )
 }
 
-fn parse_variant(s: &str) -> anyhow::Result<Variant> {
-    Variant::ALL
-        .into_iter()
-        .find(|v| v.name() == s)
-        .with_context(|| {
-            let names: Vec<&str> = Variant::ALL.iter().map(|v| v.name()).collect();
-            format!(
-                "unknown variant `{s}` (expected one of {})",
-                names.join(", ")
-            )
-        })
-}
-
 fn load_maps(dir: &Path) -> anyhow::Result<Vec<Map>> {
     let paths = Map::files_in(dir).context("cannot list the maps")?;
     anyhow::ensure!(!paths.is_empty(), "no *.toml maps in {}", dir.display());
@@ -156,11 +143,11 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
 }
 
 fn compare(a: &CompareArgs) -> anyhow::Result<()> {
-    let new_variant = parse_variant(&a.variant)?;
+    let new_variant = crate::args::parse_variant(&a.variant)?;
     let base_variant = a
         .base_variant
         .as_deref()
-        .map_or(Ok(new_variant), parse_variant)?;
+        .map_or(Ok(new_variant), crate::args::parse_variant)?;
     let base = exp_lab::compare::load_runs(&a.base)?;
     let new = exp_lab::compare::load_runs(&a.new)?;
     let c = exp_lab::compare::compare(&base, base_variant, &new, new_variant)?;
@@ -176,7 +163,7 @@ fn eval(a: &EvalArgs) -> anyhow::Result<()> {
     let variants: Vec<Variant> = a
         .variants
         .iter()
-        .map(|s| parse_variant(s))
+        .map(|s| crate::args::parse_variant(s))
         .collect::<anyhow::Result<_>>()?;
     anyhow::ensure!(!variants.is_empty(), "--variants is empty");
     let maps = load_maps(&a.maps)?;

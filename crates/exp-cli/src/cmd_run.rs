@@ -47,6 +47,12 @@ pub struct RunArgs {
     /// Fold each executed push's outcome into the library and save it (crash-safe).
     #[arg(long)]
     learn: bool,
+    /// The method's configuration, by the name `exp bench eval --variants` reports it
+    /// under: full, or a part switched off or on (no-sigma, replan-after-guard, ...). With
+    /// a benchmark trial's `--start`, `--goal` and `--seed <world_seed>` it replays that
+    /// trial of the variant.
+    #[arg(long, default_value = "full")]
+    variant: String,
 }
 
 pub fn run(a: &RunArgs) -> anyhow::Result<()> {
@@ -54,10 +60,12 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
         ObjectSpec::resolve(&a.object).with_context(|| format!("unknown object `{}`", a.object))?;
     let mut library = exp_store::load_library(&a.library).context("cannot read library")?;
     let map = Map::load(&a.map).context("cannot load the map")?;
+    let variant = crate::args::parse_variant(&a.variant)?;
     let mut opts = RunOptions {
         seed: a.seed,
         ..RunOptions::default()
     };
+    variant.apply(&mut opts);
     opts.execute.learn = a.learn;
     let started = Instant::now();
     let out = exp_lab::run::run(&spec, &mut library, &map, a.start, a.goal, &opts)?;

@@ -128,7 +128,9 @@ impl Variant {
         }
     }
 
-    fn apply(self, opts: &mut RunOptions) {
+    /// Switches `opts` to this configuration, as the benchmark does for each of its runs
+    /// (`exp run --variant` too): [`Variant::Full`] leaves them as they are.
+    pub fn apply(self, opts: &mut RunOptions) {
         match self {
             Variant::Full => {}
             Variant::NoSigma => opts.planner.check_sigma_points = false,
@@ -253,8 +255,8 @@ pub struct TrialResult {
     pub final_object: [f64; 3],
     /// Re-plans by reason (`strayed`, `transit_blocked`, ...).
     pub replan_reasons: BTreeMap<String, usize>,
-    /// The seed of this trial's world and planner: `exp run --seed <world_seed>` with the
-    /// same object, library, map, start and goal reruns the trial (full method).
+    /// The seed of this trial's world and planner: `exp run --seed <world_seed> --variant
+    /// <variant>` with the same object, library, map, start and goal reruns the trial.
     pub world_seed: u64,
 }
 

@@ -311,6 +311,76 @@ fn bench_eval_smoke_has_the_report_shape_and_no_collisions() {
     );
 
     bench_compare_pairs_the_trials(&out_dir, &v);
+    exp_run_replays_each_trial_of_its_variant(&out_dir, &libs.join("chair.mcap"), &maps);
+}
+
+/// `exp run --variant V --start S --goal G --seed <world_seed>` replays a benchmark trial
+/// of `V` exactly: the same pushes, re-plans, guarded pushes, contacts and outcome, for
+/// each run of the smoke benchmark in `out_dir` (the full method and `no-sigma`). An
+/// unknown variant gets one line that lists the names.
+fn exp_run_replays_each_trial_of_its_variant(out_dir: &Path, lib: &Path, maps: &Path) {
+    let results: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out_dir.join("results.json")).expect("results.json"),
+    )
+    .expect("JSON");
+    let runs = results["runs"].as_array().expect("runs");
+    let pose = |p: &serde_json::Value| {
+        let v: Vec<String> = p
+            .as_array()
+            .expect("pose")
+            .iter()
+            .map(|x| format!("{:?}", x.as_f64().expect("number")))
+            .collect();
+        v.join(",")
+    };
+    let variants: std::collections::BTreeSet<&str> =
+        runs.iter().filter_map(|r| r["variant"].as_str()).collect();
+    assert_eq!(variants.len(), 2, "{variants:?}");
+    for r in runs {
+        let mut args = run_args(
+            lib,
+            &maps.join("room.toml"),
+            &pose(&r["start"]),
+            &pose(&r["goal"]),
+        );
+        // `run_args` ends with `--seed 1`: the trial's own seed instead.
+        *args.last_mut().expect("seed") = r["world_seed"].to_string();
+        let out = exp()
+            .args(args)
+            .args([
+                "--variant",
+                r["variant"].as_str().expect("variant"),
+                "--json",
+            ])
+            .output()
+            .expect("run exp run");
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+        for key in [
+            "success",
+            "pushes",
+            "replans",
+            "guarded_pushes",
+            "collisions",
+        ] {
+            assert_eq!(v[key], r[key], "{key}: exp run {v} against the trial {r}");
+        }
+    }
+    let out = exp()
+        .args(run_args(
+            lib,
+            &maps.join("room.toml"),
+            "1.5,2,0",
+            "7.5,2.5,0.3",
+        ))
+        .args(["--variant", "no-such"])
+        .output()
+        .expect("run exp run");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        err.contains("unknown variant `no-such`") && err.contains("replan-after-guard"),
+        "{err}"
+    );
 }
 
 /// `exp bench compare` on the smoke run `v` written to `out_dir`.
