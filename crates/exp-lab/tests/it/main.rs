@@ -282,6 +282,18 @@ fn an_object_hemmed_in_a_narrow_passage_is_moved_on_by_escape_pushes() {
     assert_eq!(out.collisions, 0, "{:?}", out.collision_events);
 }
 
+/// The options of the escape tests in the [`passage`] with a guard distance (30 cm) wider
+/// than the passage's room either side of the chair (12 cm), and at most 10 re-plans.
+fn wide_guard_options(seed: u64) -> exp_lab::run::RunOptions {
+    let mut opts = exp_lab::run::RunOptions {
+        seed,
+        ..exp_lab::run::RunOptions::default()
+    };
+    opts.execute.max_replans = 10;
+    opts.execute.guard_m = 0.3;
+    opts
+}
+
 /// An escape push that the guard stops ends the run (`end_after_guarded_escape`, the
 /// default), where without it the run re-plans and escapes on: the chair in the passage of
 /// the test above, with a guard distance (30 cm) that the passage (12 cm either side) is
@@ -290,15 +302,10 @@ fn an_object_hemmed_in_a_narrow_passage_is_moved_on_by_escape_pushes() {
 #[test]
 fn an_escape_push_the_guard_stops_ends_the_run() {
     use exp_behave::execute::{Event, Failure, ReplanReason};
-    use exp_lab::run::{RunOptions, run};
+    use exp_lab::run::run;
     let (spec, library) = small_chair_library();
     let (room, start, goal) = passage();
-    let mut opts = RunOptions {
-        seed: 3,
-        ..RunOptions::default()
-    };
-    opts.execute.max_replans = 10;
-    opts.execute.guard_m = 0.3;
+    let mut opts = wide_guard_options(3);
     let guarded_escape = |e: &Event| {
         matches!(
             e,
@@ -350,15 +357,10 @@ fn an_escape_push_the_guard_stops_ends_the_run() {
 #[test]
 fn an_escape_push_does_not_repeat_an_experience_the_guard_just_stopped() {
     use exp_behave::execute::Event;
-    use exp_lab::run::{RunOptions, run};
+    use exp_lab::run::run;
     let (spec, library) = small_chair_library();
     let (room, start, goal) = passage();
-    let mut opts = RunOptions {
-        seed: 5,
-        ..RunOptions::default()
-    };
-    opts.execute.max_replans = 10;
-    opts.execute.guard_m = 0.3;
+    let mut opts = wide_guard_options(5);
     opts.execute.end_after_guarded_escape = false;
     // The escape pushes that used an experience stopped since the last unguarded push, how
     // many escape pushes were made, and whether the run reached the goal.
