@@ -10,6 +10,7 @@ use exp_core::Map;
 use exp_lab::eval::{EvalConfig, Subject, Variant};
 use exp_sim::{ObjectSpec, SimConfig};
 
+use crate::args::parse_variant;
 use crate::progress;
 
 /// Benchmarks.
@@ -77,15 +78,12 @@ struct EvalArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     jobs: Option<usize>,
-    /// Configurations, comma-separated: full, no-sigma, no-replan, with-variance-filter,
-    /// no-tracking, no-outcome-floor, no-escape, no-guide, no-guard, no-lookahead, no-trend,
-    /// seven-sigma, replan-after-guard, escape-on-after-guard, escape-repeats-guarded.
-    #[arg(
-        long,
-        value_delimiter = ',',
-        default_value = "full,no-sigma,no-replan,with-variance-filter,no-tracking,no-outcome-floor,no-escape,no-guide,no-guard,no-lookahead,no-trend,seven-sigma,replan-after-guard,escape-on-after-guard,escape-repeats-guarded"
-    )]
-    variants: Vec<String>,
+    /// Configurations, comma-separated (default: all of them): full, no-sigma, no-replan,
+    /// with-variance-filter, no-tracking, no-outcome-floor, no-escape, no-guide, no-guard,
+    /// no-lookahead, no-trend, seven-sigma, replan-after-guard, escape-on-after-guard,
+    /// escape-repeats-guarded.
+    #[arg(long, value_delimiter = ',')]
+    variants: Option<Vec<String>>,
     /// Replays per sequence when learning.
     #[arg(long, default_value_t = 10)]
     replays: usize,
@@ -143,11 +141,11 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
 }
 
 fn compare(a: &CompareArgs) -> anyhow::Result<()> {
-    let new_variant = crate::args::parse_variant(&a.variant)?;
+    let new_variant = parse_variant(&a.variant)?;
     let base_variant = a
         .base_variant
         .as_deref()
-        .map_or(Ok(new_variant), crate::args::parse_variant)?;
+        .map_or(Ok(new_variant), parse_variant)?;
     let base = exp_lab::compare::load_runs(&a.base)?;
     let new = exp_lab::compare::load_runs(&a.new)?;
     let c = exp_lab::compare::compare(&base, base_variant, &new, new_variant)?;
@@ -159,12 +157,16 @@ fn compare(a: &CompareArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The configurations `--variants` names, or every one of [`Variant::ALL`] without it.
+fn eval_variants(a: &EvalArgs) -> anyhow::Result<Vec<Variant>> {
+    match &a.variants {
+        None => Ok(Variant::ALL.to_vec()),
+        Some(names) => names.iter().map(|s| parse_variant(s)).collect(),
+    }
+}
+
 fn eval(a: &EvalArgs) -> anyhow::Result<()> {
-    let variants: Vec<Variant> = a
-        .variants
-        .iter()
-        .map(|s| crate::args::parse_variant(s))
-        .collect::<anyhow::Result<_>>()?;
+    let variants = eval_variants(a)?;
     anyhow::ensure!(!variants.is_empty(), "--variants is empty");
     let maps = load_maps(&a.maps)?;
     let jobs = a
@@ -378,4 +380,37 @@ fn write_ablation_plot(
     );
     exp_viz::write_svg(&out.join("ablations.svg"), &svg, true)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser as _;
+
+    use super::*;
+
+    #[derive(clap::Parser)]
+    struct Cli {
+        #[command(flatten)]
+        eval: EvalArgs,
+    }
+
+    fn variants(args: &[&str]) -> anyhow::Result<Vec<Variant>> {
+        let cli = Cli::try_parse_from(std::iter::once("t").chain(args.iter().copied()))?;
+        eval_variants(&cli.eval)
+    }
+
+    /// Without `--variants` the evaluation runs every configuration there is; with it,
+    /// those named, in order; an unknown name is refused.
+    #[test]
+    fn the_default_variants_are_all_of_them() {
+        assert_eq!(variants(&[]).unwrap(), Variant::ALL.to_vec());
+        assert_eq!(
+            variants(&["--variants", "no-sigma,full"]).unwrap(),
+            vec![Variant::NoSigma, Variant::Full]
+        );
+        let err = variants(&["--variants", "full,nope"])
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("unknown variant `nope`"), "{err}");
+    }
 }
