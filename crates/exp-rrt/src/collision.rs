@@ -23,7 +23,7 @@ use exp_core::parry2d::bounding_volume::{Aabb, BoundingVolume};
 use exp_core::parry2d::shape::{Capsule, Segment, Shape, SharedShape};
 use exp_core::{Footprint, Map, shapes_intersect};
 
-use crate::convex::ConvexParts;
+use crate::convex::{ConvexParts, PartsTemplate};
 
 /// Broad-phase cell size, metres: about the size of the footprints queried.
 const CELL_M: f64 = 0.5;
@@ -47,6 +47,8 @@ pub struct PlacedShape {
     /// box: parry2d bounds a compound by its rotated local box, so a disc of this radius
     /// holds the placed shape's box at any rotation.
     pub box_radius: f64,
+    /// The shape's parts for the closed-form tests, ready to place.
+    template: Option<PartsTemplate>,
 }
 
 impl std::fmt::Debug for PlacedShape {
@@ -73,10 +75,17 @@ impl PlacedShape {
             .flat_map(|a| [local.mins, local.maxs].map(move |b| a.x.hypot(b.y)))
             .fold(radius, f64::max);
         Self {
+            template: PartsTemplate::of(shape.as_ref()),
             shape,
             radius,
             box_radius,
         }
+    }
+
+    /// The shape's parts placed at `iso` ([`ConvexParts::of`], from a template made once).
+    #[must_use]
+    pub fn parts_at(&self, iso: &Isometry2<f64>) -> Option<ConvexParts> {
+        self.template.as_ref().map(|t| t.place(iso))
     }
 }
 
@@ -223,7 +232,7 @@ impl MapChecker {
         // The shape's placed parts, made at the first obstacle near enough to test.
         let mut parts: Option<Option<ConvexParts>> = None;
         self.any_overlapping(&disc, |o| {
-            let mine = parts.get_or_insert_with(|| ConvexParts::of(placed.shape.as_ref(), iso));
+            let mine = parts.get_or_insert_with(|| placed.parts_at(iso));
             match (mine, &o.parts) {
                 (Some(p), Some(q)) => p.touches(q),
                 _ => shapes_intersect(iso, placed.shape.as_ref(), &o.iso, o.shape.as_ref()),
@@ -558,7 +567,54 @@ pub fn segment_signed_depth(
     // distance from the centre's path to the shape (one GJK distance, or a point
     // projection; in closed form for the shapes `ConvexParts` holds); only a path into
     // the shape needs the capsule's penetration (EPA).
-    let core_distance = if let Some(parts) = ConvexParts::of(shape, iso) {
+    let core_distance = core_distance(a, b, shape, iso, ConvexParts::of(shape, iso).as_ref());
+    if core_distance > 0.0 {
+        return (radius - core_distance).max(-prediction_m);
+    }
+    capsule_depth(a, b, radius, shape, iso, prediction_m)
+}
+
+/// Whether [`segment_signed_depth`] is at most `allowed`, with `parts` the shape's parts at
+/// `iso` if it has them ([`ConvexParts::of`], built once by a caller that asks many times).
+///
+/// The same answer, at less cost: a disc whose centre's path touches or enters the shape
+/// cuts at least its radius deep (it holds a disc of that radius around a point of the
+/// shape), so below the radius no penetration depth (EPA) is computed. The allowance is
+/// compared with 99.9% of the radius, which leaves EPA's rounding (relative, about 1e-7)
+/// no say.
+#[must_use]
+#[allow(clippy::too_many_arguments)] // segment_signed_depth's arguments and the two it needs
+pub fn segment_depth_within(
+    a: &Point2<f64>,
+    b: &Point2<f64>,
+    radius: f64,
+    shape: &dyn Shape,
+    iso: &Isometry2<f64>,
+    parts: Option<&ConvexParts>,
+    prediction_m: f64,
+    allowed: f64,
+) -> bool {
+    let prediction_m = prediction_m.max(0.0);
+    let core_distance = core_distance(a, b, shape, iso, parts);
+    if core_distance > 0.0 {
+        return (radius - core_distance).max(-prediction_m) <= allowed;
+    }
+    if allowed < radius * 0.999 {
+        return false;
+    }
+    capsule_depth(a, b, radius, shape, iso, prediction_m) <= allowed
+}
+
+/// The distance from the segment `a`-`b` to `shape` at `iso` (0 where it touches or enters
+/// it): in closed form with the shape's `parts`, otherwise by parry2d.
+fn core_distance(
+    a: &Point2<f64>,
+    b: &Point2<f64>,
+    shape: &dyn Shape,
+    iso: &Isometry2<f64>,
+    parts: Option<&ConvexParts>,
+) -> f64 {
+    if let Some(parts) = parts {
         parts.segment_distance(a, b)
     } else if a == b {
         shape.distance_to_point(iso, a, true)
@@ -570,10 +626,19 @@ pub fn segment_signed_depth(
             shape,
         )
         .unwrap_or(0.0)
-    };
-    if core_distance > 0.0 {
-        return (radius - core_distance).max(-prediction_m);
     }
+}
+
+/// The capsule's signed depth into `shape` by parry2d's contact query (EPA when they
+/// overlap), clamped at `-prediction_m`.
+fn capsule_depth(
+    a: &Point2<f64>,
+    b: &Point2<f64>,
+    radius: f64,
+    shape: &dyn Shape,
+    iso: &Isometry2<f64>,
+    prediction_m: f64,
+) -> f64 {
     let capsule = Capsule::new(*a, *b, radius);
     match exp_core::parry2d::query::contact(
         &Isometry2::identity(),

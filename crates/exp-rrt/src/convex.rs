@@ -36,12 +36,72 @@ enum Part {
 
 /// A shape as discs and convex polygons in world coordinates, held inline (no allocation),
 /// for exact closed-form tests. See the [module docs](self).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ConvexParts {
     points: [Point2<f64>; MAX_POINTS],
     n_points: u8,
     parts: [Part; MAX_PARTS],
     n_parts: u8,
+}
+
+/// A shape's parts in their own frames, to be placed again and again: what
+/// [`ConvexParts::of`] makes of the shape at any pose, bit for bit, without walking the
+/// shape, checking its polygons' orientation and area, or asking parry2d's dynamic shape
+/// queries each time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PartsTemplate {
+    /// The parts, each in its own frame (a compound's child's, or the shape's).
+    local: ConvexParts,
+    /// The frame of each part within the shape: the compound child's isometry, `None` for
+    /// a shape that is not a compound.
+    frames: [Option<Isometry2<f64>>; MAX_PARTS],
+}
+
+impl PartsTemplate {
+    /// The template of `shape`, if [`ConvexParts::of`] takes it and it is not a compound of
+    /// compounds.
+    #[must_use]
+    pub fn of(shape: &dyn Shape) -> Option<Self> {
+        let id = Isometry2::identity();
+        let mut local = ConvexParts::of(shape, &id)?;
+        let mut frames = [None; MAX_PARTS];
+        if let Some(c) = shape.as_compound() {
+            // Each child alone, in its own frame, in the order `ConvexParts::of` adds them.
+            local.n_points = 0;
+            local.n_parts = 0;
+            for (k, (at, child)) in c.shapes().iter().enumerate() {
+                if child.as_compound().is_some() {
+                    return None;
+                }
+                local.add(child.as_ref(), &id)?;
+                frames[k] = Some(*at);
+            }
+        }
+        Some(Self { local, frames })
+    }
+
+    /// The parts placed at `iso`: equal to [`ConvexParts::of`] the shape at `iso`.
+    #[must_use]
+    pub fn place(&self, iso: &Isometry2<f64>) -> ConvexParts {
+        let mut out = self.local;
+        for (part, frame) in out.parts[..usize::from(out.n_parts)]
+            .iter_mut()
+            .zip(&self.frames)
+        {
+            // As `ConvexParts::add` composes a compound's child with the shape's pose.
+            let m = frame.map_or(*iso, |f| iso * f);
+            match part {
+                Part::Disc { center, .. } => *center = m * *center,
+                Part::Polygon { start, len } => {
+                    let s = usize::from(*start);
+                    for p in &mut out.points[s..s + usize::from(*len)] {
+                        *p = m * *p;
+                    }
+                }
+            }
+        }
+        out
+    }
 }
 
 impl ConvexParts {
@@ -316,7 +376,7 @@ mod tests {
     use exp_core::parry2d::shape::{Capsule, SharedShape};
     use proptest::prelude::*;
 
-    use super::ConvexParts;
+    use super::{ConvexParts, PartsTemplate};
 
     /// A random shape of the kinds maps and footprints use, in its body frame.
     fn shape() -> impl Strategy<Value = SharedShape> {
@@ -420,6 +480,19 @@ mod tests {
             let d = parry2d::query::distance(&Isometry2::identity(), &seg, &at, s.as_ref())
                 .expect("supported");
             prop_assert!((parts.segment_distance(&a, &b) - d).abs() < 1e-9, "{} against {}", parts.segment_distance(&a, &b), d);
+        }
+
+        /// A template placed anywhere on a map holds the same parts as the shape's parts
+        /// made there, bit for bit (so the planner's answers do not change with it).
+        #[test]
+        fn a_template_places_the_parts_bit_for_bit(
+            s in shape(),
+            (x, y, a) in (-1.0f64..16.0, -1.0f64..16.0, -7.0f64..7.0),
+        ) {
+            let at = Isometry2::new(Vector2::new(x, y), a);
+            let template = PartsTemplate::of(s.as_ref()).expect("supported shape");
+            let want = ConvexParts::of(s.as_ref(), &at).expect("supported shape");
+            prop_assert_eq!(template.place(&at), want);
         }
 
         #[test]

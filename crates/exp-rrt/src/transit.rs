@@ -60,7 +60,7 @@ use exp_core::{Global, Robot, Se2, shapes_intersect, wrap_angle};
 use rand::RngExt as _;
 use rand_distr::StandardNormal;
 
-use crate::collision::{MapChecker, segment_signed_depth};
+use crate::collision::{MapChecker, segment_depth_within, segment_signed_depth};
 use crate::convex::ConvexParts;
 use crate::guide::{Frontier, GuideConfig, GuideField};
 use crate::rrt::{
@@ -304,9 +304,13 @@ impl<'a> DiscSpace<'a> {
             if (a + ab * t - c).norm() > o.reach + self.radius + o.prediction_m {
                 return true;
             }
-            end_zone_pieces(a, b, o.allowed_penetration_m, &o.relaxed_ends)
-                .into_iter()
-                .all(|(p, q, allowed)| self.piece_free(o, &p, &q, allowed))
+            all_end_zone_pieces(
+                a,
+                b,
+                o.allowed_penetration_m,
+                &o.relaxed_ends,
+                |p, q, allowed| self.piece_free(o, p, q, allowed),
+            )
         })
     }
 
@@ -334,8 +338,16 @@ impl<'a> DiscSpace<'a> {
         } else {
             // Contact allowed to this depth: only an overlapping disc needs the depth.
             !touches(0.0)
-                || segment_signed_depth(a, b, self.radius, o.shape.as_ref(), &o.iso, o.prediction_m)
-                    <= allowed
+                || segment_depth_within(
+                    a,
+                    b,
+                    self.radius,
+                    o.shape.as_ref(),
+                    &o.iso,
+                    self.object_parts.as_ref(),
+                    o.prediction_m,
+                    allowed,
+                )
         }
     }
 
@@ -371,20 +383,33 @@ pub fn transit_allowances(
     (strict, ends)
 }
 
-/// The pieces of the segment `a`-`b` between the circles of [`TRANSIT_END_ZONE_M`] round
-/// the relaxed ends, each with its allowed depth ([`transit_allowed_at`] at its middle).
-fn end_zone_pieces(
+/// Whether `f` holds for every piece of the segment `a`-`b` between the circles of
+/// [`TRANSIT_END_ZONE_M`] round the relaxed ends, each with its allowed depth
+/// ([`transit_allowed_at`] at its middle); asked in order along the segment, stopping at
+/// the first that fails. Allocates nothing for up to three relaxed ends (a transit has
+/// two).
+fn all_end_zone_pieces(
     a: &Point2<f64>,
     b: &Point2<f64>,
     strict: f64,
     ends: &[(Point2<f64>, f64)],
-) -> Vec<(Point2<f64>, Point2<f64>, f64)> {
+    mut f: impl FnMut(&Point2<f64>, &Point2<f64>, f64) -> bool,
+) -> bool {
     let ab = b - a;
     let len2 = ab.norm_squared();
     if ends.is_empty() || len2 == 0.0 {
-        return vec![(*a, *b, transit_allowed_at(a, strict, ends))];
+        return f(a, b, transit_allowed_at(a, strict, ends));
     }
-    let mut cuts = vec![0.0, 1.0];
+    let mut inline = [0.0; 8];
+    let mut spilled = Vec::new();
+    let cuts: &mut [f64] = if 2 + 2 * ends.len() <= inline.len() {
+        &mut inline
+    } else {
+        spilled.resize(2 + 2 * ends.len(), 0.0);
+        &mut spilled
+    };
+    cuts[1] = 1.0;
+    let mut n = 2;
     for (e, _) in ends {
         // |a + t ab - e| = zone: t^2 len2 + 2 t (ab . (a - e)) + |a - e|^2 - zone^2 = 0.
         let ae = a - e;
@@ -395,20 +420,19 @@ fn end_zone_pieces(
             let r = disc.sqrt();
             for t in [(-half_b - r) / len2, (-half_b + r) / len2] {
                 if t > 0.0 && t < 1.0 {
-                    cuts.push(t);
+                    cuts[n] = t;
+                    n += 1;
                 }
             }
         }
     }
+    let cuts = &mut cuts[..n];
     cuts.sort_by(f64::total_cmp);
-    cuts.windows(2)
-        .filter(|w| w[1] > w[0])
-        .map(|w| {
-            let (p, q) = (a + ab * w[0], a + ab * w[1]);
-            let mid = a + ab * f64::midpoint(w[0], w[1]);
-            (p, q, transit_allowed_at(&mid, strict, ends))
-        })
-        .collect()
+    cuts.windows(2).filter(|w| w[1] > w[0]).all(|w| {
+        let (p, q) = (a + ab * w[0], a + ab * w[1]);
+        let mid = a + ab * f64::midpoint(w[0], w[1]);
+        f(&p, &q, transit_allowed_at(&mid, strict, ends))
+    })
 }
 
 impl StateValidity<Point2<f64>> for DiscSpace<'_> {

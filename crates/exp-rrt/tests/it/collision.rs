@@ -193,6 +193,7 @@ proptest! {
         // GJK and GJK-EPA agree to their tolerances (relative, ~5e-8 of the distances).
         prop_assert!((got - want).abs() <= 1e-6, "{} against {} for {:?}-{:?} r {}", got, want, a, b, r);
     }
+
 }
 
 proptest! {
@@ -235,5 +236,40 @@ proptest! {
                 prop_assert_eq!(got, 0.0);
             }
         }
+    }
+}
+
+proptest! {
+    // Cheap cases (no map); enough of them that a disc path into the shape with an
+    // allowance above the radius turns up.
+    #![proptest_config(ProptestConfig::with_cases(2000))]
+
+    /// The shortcut transits use (no penetration depth below the radius) answers what
+    /// comparing the signed depth answers, with the shape's closed-form parts and without.
+    #[test]
+    fn depth_within_agrees_with_the_signed_depth(
+        foot in 0usize..3,
+        (x, y, theta) in (-1.5..1.5f64, -1.5..1.5f64, -3.2..3.2f64),
+        (dx, dy) in (-1.0..1.0f64, -1.0..1.0f64),
+        point in any::<bool>(),
+        r in 0.05..0.5f64,
+        prediction in 0.0..0.3f64,
+        allowed in -0.3..1.2f64,
+        with_parts in any::<bool>(),
+    ) {
+        use exp_core::na::{Isometry2, Point2};
+        use exp_rrt::collision::{segment_depth_within, segment_signed_depth};
+        use exp_rrt::convex::ConvexParts;
+        let fp = &footprints()[foot];
+        let shape = fp.shape();
+        let iso = Isometry2::new(exp_core::na::Vector2::new(0.2, -0.1), theta);
+        let a = Point2::new(x, y);
+        let b = if point { a } else { Point2::new(x + dx, y + dy) };
+        let parts = with_parts.then(|| ConvexParts::of(shape.as_ref(), &iso)).flatten();
+        let depth = segment_signed_depth(&a, &b, r, shape.as_ref(), &iso, prediction);
+        let got = segment_depth_within(&a, &b, r, shape.as_ref(), &iso, parts.as_ref(), prediction, allowed);
+        // Away from a tie, where the closed form and GJK round differently.
+        prop_assume!((depth - allowed).abs() > 1e-6);
+        prop_assert_eq!(got, depth <= allowed, "depth {} allowed {} for {:?}-{:?} r {}", depth, allowed, a, b, r);
     }
 }
