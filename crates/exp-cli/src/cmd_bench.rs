@@ -35,6 +35,21 @@ enum BenchCommand {
     /// Example: `exp bench compare before/ after/`, or two configurations of one run:
     /// `exp bench compare out/ out/ --base-variant full --variant no-escape`
     Compare(CompareArgs),
+    /// Redraw a `bench eval` run's plots and results.md from its results.json (after a
+    /// change to the charts, or for a results.json copied without them). The figures are
+    /// recomputed from the runs, as `bench eval` computes them.
+    ///
+    /// Example: `exp bench plot bench-out/` (writes beside it), or `--out pictures/`
+    Plot(PlotArgs),
+}
+
+#[derive(Debug, Args)]
+struct PlotArgs {
+    /// The run: its results.json, or the `--out` directory holding it.
+    results: PathBuf,
+    /// Where to write the plots and results.md (default: the results' directory).
+    #[arg(long)]
+    out: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
@@ -137,7 +152,60 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     match a.command {
         BenchCommand::Eval(e) => eval(&e),
         BenchCommand::Compare(c) => compare(&c),
+        BenchCommand::Plot(p) => plot(&p),
     }
+}
+
+fn plot(a: &PlotArgs) -> anyhow::Result<()> {
+    let file = if a.results.is_dir() {
+        a.results.join("results.json")
+    } else {
+        a.results.clone()
+    };
+    let results = exp_lab::compare::load_runs(&file)?;
+    anyhow::ensure!(!results.is_empty(), "{} holds no runs", file.display());
+    // The objects and maps in the order the run took them (its `objects` and `maps`), or,
+    // in a file without them, in the order of their first runs.
+    let top: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(&file)
+            .with_context(|| format!("cannot read {}", file.display()))?,
+    )
+    .with_context(|| format!("{} is not JSON", file.display()))?;
+    let names = |key: &str, of_run: fn(&exp_lab::eval::TrialResult) -> &str| -> Vec<String> {
+        let listed: Option<Vec<String>> = top
+            .get(key)
+            .and_then(|v| serde_json::from_value(v.clone()).ok());
+        let mut seen: Vec<String> = Vec::new();
+        for r in &results {
+            if !seen.iter().any(|n| n == of_run(r)) {
+                seen.push(of_run(r).to_owned());
+            }
+        }
+        // The run's own names, where they cover its runs (`objects` may name an object
+        // by its file, which the runs know by the object's name).
+        listed
+            .filter(|l| seen.iter().all(|n| l.contains(n)))
+            .map(|l| l.into_iter().filter(|n| seen.contains(n)).collect())
+            .unwrap_or(seen)
+    };
+    let objects = names("objects", |r| &r.object);
+    let maps = names("maps", |r| &r.map);
+    let report = exp_lab::eval::report(&results);
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| file.parent().unwrap_or(Path::new(".")).to_owned());
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    std::fs::write(out.join("results.md"), exp_lab::eval::markdown(&report))
+        .with_context(|| format!("cannot write {}", out.join("results.md").display()))?;
+    write_plots(&out, &report, &results, &objects, &maps)?;
+    outln!(
+        "{} runs of {} configuration(s): results.md and the plots written to {}",
+        results.len(),
+        report.by_variant.len(),
+        out.display()
+    );
+    Ok(())
 }
 
 fn compare(a: &CompareArgs) -> anyhow::Result<()> {
@@ -279,14 +347,25 @@ fn write_outputs(
     for (name, text) in exp_lab::eval::ompl_logs(results, seed, &host, &date) {
         write(&format!("ompl/{name}"), &text)?;
     }
-    // Plots.
+    let objects: Vec<String> = subjects.iter().map(|s| s.spec.name.clone()).collect();
+    let map_names: Vec<String> = maps.iter().map(|m| m.name.clone()).collect();
+    write_plots(out, report, results, &objects, &map_names)
+}
+
+/// The plots of a run: success by object and map, plan times and re-plans of the headline
+/// configuration, and the ablations' success and collision-free runs.
+fn write_plots(
+    out: &Path,
+    report: &exp_lab::eval::Report,
+    results: &[exp_lab::eval::TrialResult],
+    objects: &[String],
+    map_names: &[String],
+) -> anyhow::Result<()> {
     let headline = if report.variant == Variant::Full {
         "full method".to_owned()
     } else {
         format!("variant {}", report.variant.name())
     };
-    let objects: Vec<String> = subjects.iter().map(|s| s.spec.name.clone()).collect();
-    let map_names: Vec<String> = maps.iter().map(|m| m.name.clone()).collect();
     let values: Vec<Vec<f64>> = objects
         .iter()
         .map(|o| {
@@ -304,8 +383,8 @@ fn write_outputs(
     let svg = exp_viz::chart::bar_chart(
         &format!("Success rate by object and map ({headline})"),
         "success rate",
-        &map_names,
-        &objects,
+        map_names,
+        objects,
         &values,
         Some(1.0),
     );

@@ -311,7 +311,51 @@ fn bench_eval_smoke_has_the_report_shape_and_no_collisions() {
     );
 
     bench_compare_pairs_the_trials(&out_dir, &v);
+    bench_plot_redraws_the_run(&out_dir, &dir.join("redrawn"));
     exp_run_replays_each_trial_of_its_variant(&out_dir, &libs.join("chair.mcap"), &maps);
+}
+
+/// `exp bench plot` draws from a run's results.json the very plots and results.md that
+/// `bench eval` wrote; a file that is not a results.json is refused by name.
+fn bench_plot_redraws_the_run(out_dir: &Path, redrawn: &Path) {
+    let out = exp()
+        .args(["bench", "plot"])
+        .arg(out_dir.join("results.json"))
+        .arg("--out")
+        .arg(redrawn)
+        .output()
+        .expect("run exp bench plot");
+    assert_success(&out);
+    for f in [
+        "results.md",
+        "success.svg",
+        "plan_time.svg",
+        "replans.svg",
+        "ablations.svg",
+    ] {
+        let read = |d: &Path| std::fs::read(d.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+        assert!(
+            read(redrawn) == read(out_dir),
+            "{f} differs from bench eval's"
+        );
+        if let Some(stem) = f.strip_suffix(".svg") {
+            assert!(
+                redrawn.join(format!("{stem}.png")).exists(),
+                "{stem}.png not written"
+            );
+        }
+    }
+    let out = exp()
+        .args(["bench", "plot"])
+        .arg(out_dir.join("results.md"))
+        .output()
+        .expect("run exp bench plot");
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("is not an `exp bench eval` results.json"),
+        "{err}"
+    );
 }
 
 /// `exp run --variant V --start S --goal G --seed <world_seed>` replays a benchmark trial
