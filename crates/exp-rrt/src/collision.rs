@@ -273,6 +273,24 @@ impl MapChecker {
         self.field.lower_bound(x, y)
     }
 
+    /// Whether every footprint of `placed` whose origin lies within `spread` of `center`,
+    /// at any rotation, is clear ([`MapChecker::collides`] false for each): the disc that
+    /// holds them all is inside the bounds and the clearance field shows it clear of
+    /// every obstacle. False says nothing (the footprints are then tested one by one).
+    #[must_use]
+    pub fn all_clear_within(
+        &self,
+        placed: &PlacedShape,
+        center: &Point2<f64>,
+        spread: f64,
+    ) -> bool {
+        let rb = placed.box_radius + spread;
+        self.outer.contains(&Aabb::new(
+            Point2::new(center.x - rb, center.y - rb),
+            Point2::new(center.x + rb, center.y + rb),
+        )) && self.field.lower_bound(center.x, center.y) > placed.radius + spread + FIELD_MARGIN_M
+    }
+
     /// How far `aabb` lies inside the bounds, metres: the least of its four margins,
     /// negative where it sticks out.
     fn bounds_margin(&self, aabb: &Aabb) -> f64 {

@@ -431,6 +431,37 @@ struct Primitive {
     /// outcome's [`PoseGaussian::sigma_root`] in the stationary frame, turned into each
     /// check's frame instead of decomposing the covariance there.
     root: Option<Matrix3<f64>>,
+    /// With `root`: how far from the mean position any of the 26 surface points lies, in
+    /// any frame (the root's largest singular value: the points are the mean plus the root
+    /// times unit vectors, and turning the frame keeps the singular values).
+    surface_spread: Option<f64>,
+    /// Per run of [`SWEEP_CHUNK`] placements of `object_sweep`: their origins' centre in
+    /// the stationary frame and the farthest origin's distance from it.
+    object_chunks: Vec<(Point2<f64>, f64)>,
+    /// The same for `robot_sweep`.
+    robot_chunks: Vec<(Point2<f64>, f64)>,
+}
+
+/// Placements of a swept footprint that [`ExpRrtPlanner::push_verdict`] first tries to
+/// clear at once, by one clearance-field lookup for the disc holding them all.
+const SWEEP_CHUNK: usize = 8;
+
+/// Each run of [`SWEEP_CHUNK`] placements' centre and spread (see
+/// [`Primitive::object_chunks`]).
+fn sweep_chunks(sweep: &[Isometry2<f64>]) -> Vec<(Point2<f64>, f64)> {
+    sweep
+        .chunks(SWEEP_CHUNK)
+        .map(|run| {
+            let sum: Vector2<f64> = run.iter().map(|i| i.translation.vector).sum();
+            let center = Point2::from(sum / run.len() as f64);
+            let spread = run
+                .iter()
+                .map(|i| (i.translation.vector - center.coords).norm())
+                .fold(0.0, f64::max);
+            // Above the rounding of turning the placements into the check's frame.
+            (center, spread * (1.0 + 1e-9) + 1e-9)
+        })
+        .collect()
 }
 
 /// The outcome of one push's collision checks (see [`ExpRrtPlanner::explain_push`]).
@@ -1212,23 +1243,30 @@ impl ExpRrtPlanner {
             // ellipsoid: `surface_points` begins with the 6 sigma points, in their order,
             // so one square root of the covariance serves both.
             if self.config.sigma_surface {
-                let points = if let Some(root) = &prim.root {
-                    // The stationary frame's root turned into the global frame: the same
-                    // points as the widened global distribution's (to rounding), with no
-                    // eigen-decomposition.
-                    let (c, s) = (iso.rotation.re, iso.rotation.im);
-                    let j = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
-                    PoseGaussian::surface_points_at(&mean, &(j * root * j.transpose()))
-                } else {
-                    expected().surface_points(self.config.sigma)
-                };
-                for (k, pose) in points.iter().enumerate() {
-                    if hits(&self.object, pose.isometry(), None) {
-                        return if k < 6 {
-                            PushVerdict::SigmaPointCollides(k + 1)
-                        } else {
-                            PushVerdict::SurfacePointCollides(k)
-                        };
+                // All 26 clear at once where the field shows the disc holding them clear.
+                let all_clear = prim.surface_spread.is_some_and(|spread| {
+                    self.checker
+                        .all_clear_within(&self.object, &mean.position(), spread)
+                });
+                if !all_clear {
+                    let points = if let Some(root) = &prim.root {
+                        // The stationary frame's root turned into the global frame: the same
+                        // points as the widened global distribution's (to rounding), with no
+                        // eigen-decomposition.
+                        let (c, s) = (iso.rotation.re, iso.rotation.im);
+                        let j = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
+                        PoseGaussian::surface_points_at(&mean, &(j * root * j.transpose()))
+                    } else {
+                        expected().surface_points(self.config.sigma)
+                    };
+                    for (k, pose) in points.iter().enumerate() {
+                        if hits(&self.object, pose.isometry(), None) {
+                            return if k < 6 {
+                                PushVerdict::SigmaPointCollides(k + 1)
+                            } else {
+                                PushVerdict::SurfacePointCollides(k)
+                            };
+                        }
                     }
                 }
             } else {
@@ -1243,17 +1281,66 @@ impl ExpRrtPlanner {
             }
         }
         let sweep_allowed = start_depth.map(|d0| d0 + 1e-4);
-        for (k, local) in prim.object_sweep.iter().enumerate() {
-            if hits(&self.object, &(iso * local), sweep_allowed) {
-                return PushVerdict::ObjectSweepCollides(k);
-            }
+        if let Some(k) = self.sweep_hit(
+            &self.object,
+            iso,
+            &prim.object_sweep,
+            &prim.object_chunks,
+            sweep_allowed,
+            c,
+        ) {
+            return PushVerdict::ObjectSweepCollides(k);
         }
-        for (k, local) in prim.robot_sweep.iter().enumerate() {
-            if hits(&self.robot_pushing, &(iso * local), None) {
-                return PushVerdict::RobotSweepCollides(k);
-            }
+        if let Some(k) = self.sweep_hit(
+            &self.robot_pushing,
+            iso,
+            &prim.robot_sweep,
+            &prim.robot_chunks,
+            None,
+            c,
+        ) {
+            return PushVerdict::RobotSweepCollides(k);
         }
         PushVerdict::Free
+    }
+
+    /// The first of `placements` (in the stationary frame, placed by `iso`) at which
+    /// `shape` collides or, with `allowed`, cuts deeper than that. Each run of
+    /// [`SWEEP_CHUNK`] placements is first cleared at once where the clearance field shows
+    /// the disc holding it clear (not with `allowed`: a start in contact), and tested one
+    /// by one otherwise.
+    fn sweep_hit(
+        &self,
+        shape: &PlacedShape,
+        iso: &Isometry2<f64>,
+        placements: &[Isometry2<f64>],
+        chunks: &[(Point2<f64>, f64)],
+        allowed: Option<f64>,
+        c: &mut Counters,
+    ) -> Option<usize> {
+        for (run, (run_placements, (center, spread))) in
+            placements.chunks(SWEEP_CHUNK).zip(chunks).enumerate()
+        {
+            if allowed.is_none()
+                && self
+                    .checker
+                    .all_clear_within(shape, &(iso * center), *spread)
+            {
+                continue;
+            }
+            for (j, local) in run_placements.iter().enumerate() {
+                c.shape_checks += 1;
+                let at = iso * local;
+                let hit = match allowed {
+                    None => self.checker.collides(shape, &at),
+                    Some(d) => self.checker.penetration(shape, &at) > d,
+                };
+                if hit {
+                    return Some(run * SWEEP_CHUNK + j);
+                }
+            }
+        }
+        None
     }
 
     /// The penetration depth of the object at `pose` when it is inside the bounds and
@@ -1329,6 +1416,16 @@ impl Primitive {
         let floor = &config.outcome_floor_std;
         let root = (config.check_sigma_points && config.sigma_surface && floor[0] == floor[1])
             .then(|| checked.sigma_root(config.sigma));
+        let surface_spread = root.map(|r| {
+            let largest = SymmetricEigen::new(r.transpose() * r)
+                .eigenvalues
+                .max()
+                .max(0.0)
+                .sqrt();
+            largest * (1.0 + 1e-9) + 1e-9
+        });
+        let object_chunks = sweep_chunks(&object_sweep);
+        let robot_chunks = sweep_chunks(&robot_sweep);
         Self {
             id: e.id,
             mean,
@@ -1339,6 +1436,9 @@ impl Primitive {
             robot_sweep,
             local_box: bx,
             root,
+            surface_spread,
+            object_chunks,
+            robot_chunks,
         }
     }
 }
@@ -1781,3 +1881,126 @@ const _: fn() = || {
     fn sync<T: Sync + Send>() {}
     sync::<ExpRrtPlanner>();
 };
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use exp_core::Map;
+    use exp_core::rng::rng_from_seed;
+    use rand::RngExt as _;
+
+    use super::*;
+    use crate::synthetic::{KinematicSpec, kinematic_library};
+
+    /// [`ExpRrtPlanner::push_verdict`] without clearing placements in bulk: every
+    /// placement tested one by one, in the same order (the broad phase kept).
+    fn one_by_one(p: &ExpRrtPlanner, i: usize, g_s: &Se2<Global, Stationary>) -> PushVerdict {
+        let prim = &p.primitives[i];
+        let iso = g_s.isometry();
+        let [x0, x1, y0, y1] = prim.local_box;
+        let corners = [(x0, y0), (x1, y0), (x0, y1), (x1, y1)]
+            .map(|(x, y)| iso.transform_point(&Point2::new(x, y)));
+        let (mut lo, mut hi) = (corners[0], corners[0]);
+        for q in &corners[1..] {
+            lo = lo.inf(q);
+            hi = hi.sup(q);
+        }
+        if p.checker.region_clear(&Aabb::new(lo, hi)) {
+            return PushVerdict::Free;
+        }
+        let mean = *g_s * prim.mean;
+        if p.checker.collides(&p.object, mean.isometry()) {
+            return PushVerdict::MeanCollides;
+        }
+        let root = prim.root.expect("the configuration has the root");
+        let (c, s) = (iso.rotation.re, iso.rotation.im);
+        let j = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
+        let points = PoseGaussian::surface_points_at(&mean, &(j * root * j.transpose()));
+        for (k, pose) in points.iter().enumerate() {
+            if p.checker.collides(&p.object, pose.isometry()) {
+                return if k < 6 {
+                    PushVerdict::SigmaPointCollides(k + 1)
+                } else {
+                    PushVerdict::SurfacePointCollides(k)
+                };
+            }
+        }
+        for (k, local) in prim.object_sweep.iter().enumerate() {
+            if p.checker.collides(&p.object, &(iso * local)) {
+                return PushVerdict::ObjectSweepCollides(k);
+            }
+        }
+        for (k, local) in prim.robot_sweep.iter().enumerate() {
+            if p.checker.collides(&p.robot_pushing, &(iso * local)) {
+                return PushVerdict::RobotSweepCollides(k);
+            }
+        }
+        PushVerdict::Free
+    }
+
+    /// Clearing a push's outcome points or a run of its swept placements by one
+    /// clearance-field lookup never changes its verdict: random pushes on three shipped
+    /// maps, compared with testing every placement; the bulk clearing is exercised for the
+    /// outcome and for both sweeps, and every kind of verdict turns up.
+    #[test]
+    fn bulk_clearing_never_changes_a_verdict() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/maps");
+        let library = kinematic_library(&KinematicSpec::default());
+        let mut rng = rng_from_seed(7);
+        let (mut bulk_outcome, mut bulk_runs) = (0u32, 0u32);
+        let mut kinds = std::collections::HashSet::new();
+        for name in ["office", "maze", "warehouse"] {
+            let map = Map::load(dir.join(format!("{name}.toml"))).expect("shipped map");
+            // The benchmark's planner (exp-lab's `RunOptions`): the 20 more points of the
+            // sigma ellipsoid, the outcome floor, kappa 6.
+            let config = ExpRrtConfig {
+                sigma: exp_core::SigmaParams { kappa: 6.0 },
+                variance_filter: None,
+                outcome_floor_std: [0.05, 0.05, 5f64.to_radians()],
+                push_robot_clearance_m: 0.02,
+                sigma_surface: true,
+                ..ExpRrtConfig::default()
+            };
+            let planner = ExpRrtPlanner::new(&library, &map, config).expect("planner");
+            let b = planner.bounds;
+            for _ in 0..300 {
+                let g_s = Se2::<Global, Stationary>::new_unchecked(
+                    rng.random_range(b.min[0]..=b.max[0]),
+                    rng.random_range(b.min[1]..=b.max[1]),
+                    rng.random_range(-PI..=PI),
+                );
+                for i in 0..planner.primitives.len() {
+                    let want = one_by_one(&planner, i, &g_s);
+                    let got = planner.push_verdict(i, &g_s, None, &mut Counters::default());
+                    assert_eq!(got, want, "{name}: primitive {i} from {g_s:?}");
+                    kinds.insert(std::mem::discriminant(&got));
+                    let prim = &planner.primitives[i];
+                    let mean = g_s * prim.mean;
+                    if prim.surface_spread.is_some_and(|s| {
+                        planner
+                            .checker
+                            .all_clear_within(&planner.object, &mean.position(), s)
+                    }) {
+                        bulk_outcome += 1;
+                    }
+                    for (center, spread) in &prim.robot_chunks {
+                        if planner.checker.all_clear_within(
+                            &planner.robot_pushing,
+                            &(g_s.isometry() * center),
+                            *spread,
+                        ) {
+                            bulk_runs += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(
+            bulk_outcome > 1000 && bulk_runs > 1000,
+            "{bulk_outcome} {bulk_runs}"
+        );
+        // Free, mean, sigma point, surface point, object sweep, robot sweep.
+        assert_eq!(kinds.len(), 6, "{kinds:?}");
+    }
+}

@@ -284,7 +284,8 @@ impl<'a> DiscSpace<'a> {
     /// Whether the disc can move straight from `a` to `b`.
     #[must_use]
     pub fn segment_free(&self, a: &Point2<f64>, b: &Point2<f64>) -> bool {
-        !self.checker.segment_collides(a, b, self.map_radius) && self.object_segment_free(a, b)
+        // The object first: its closed-form test is the cheaper one.
+        self.object_segment_free(a, b) && !self.checker.segment_collides(a, b, self.map_radius)
     }
 
     /// Whether the disc can move straight from `a` to `b` as far as the object is
