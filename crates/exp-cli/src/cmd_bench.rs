@@ -181,11 +181,12 @@ fn plot(a: &PlotArgs) -> anyhow::Result<()> {
                 seen.push(of_run(r).to_owned());
             }
         }
-        // The run's own names, where they cover its runs (`objects` may name an object
-        // by its file, which the runs know by the object's name).
+        // The run's own list where it names every object (map) of the runs, as `bench
+        // eval` drew them (with any that had no runs); `objects` may name an object by its
+        // file, which the runs know by the object's name: then the order of the runs,
+        // which `bench eval` keeps object by object and map by map.
         listed
             .filter(|l| seen.iter().all(|n| l.contains(n)))
-            .map(|l| l.into_iter().filter(|n| seen.contains(n)).collect())
             .unwrap_or(seen)
     };
     let objects = names("objects", |r| &r.object);

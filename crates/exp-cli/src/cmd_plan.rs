@@ -183,6 +183,7 @@ fn to_json(report: &PlanReport, map: &Map, object: &str, seed: u64) -> Value {
         "transit_time_ms": ms(s.transit_time),
         "collision_checks": s.collision_checks,
         "shape_checks": s.shape_checks,
+        "bulk_clears": s.bulk_clears,
         "failure": failure,
         "best": best,
         "steps": steps,

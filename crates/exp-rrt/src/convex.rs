@@ -47,7 +47,9 @@ pub struct ConvexParts {
 /// A shape's parts in their own frames, to be placed again and again: what
 /// [`ConvexParts::of`] makes of the shape at any pose, bit for bit, without walking the
 /// shape, checking its polygons' orientation and area, or asking parry2d's dynamic shape
-/// queries each time.
+/// queries each time. (`ConvexParts::of` refuses a polygon of next to no area relative to
+/// its distance from the origin, so a sliver that it refuses far from the origin may have
+/// a template, and the other way round; footprints are far from that.)
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PartsTemplate {
     /// The parts, each in its own frame (a compound's child's, or the shape's).

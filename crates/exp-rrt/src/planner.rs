@@ -368,8 +368,12 @@ pub struct PlanStats {
     pub collision_checks: u64,
     /// Candidate checks settled by the broad phase alone (nothing near the whole push).
     pub broad_phase_clear: u64,
-    /// Single footprint placements tested against the map.
+    /// Single footprint placements tested against the map (not those cleared in bulk).
     pub shape_checks: u64,
+    /// Sets of placements cleared at once by one clearance-field lookup (a push's 26
+    /// outcome points, or a run of 8 placements of a swept footprint), none of whose
+    /// placements is then tested on its own.
+    pub bulk_clears: u64,
     /// Candidates rejected because no robot transit to them was found.
     pub transit_rejections: u64,
     /// Transit RRT searches run (a transit whose straight segment is free needs none).
@@ -433,14 +437,19 @@ struct Primitive {
     root: Option<Matrix3<f64>>,
     /// With `root`: how far from the mean position any of the 26 surface points lies, in
     /// any frame (the root's largest singular value: the points are the mean plus the root
-    /// times unit vectors, and turning the frame keeps the singular values).
+    /// times unit vectors, and turning the frame keeps the singular values; the position
+    /// rows' alone would be tighter, but cleared no more on the benchmark's plans).
     surface_spread: Option<f64>,
     /// Per run of [`SWEEP_CHUNK`] placements of `object_sweep`: their origins' centre in
     /// the stationary frame and the farthest origin's distance from it.
-    object_chunks: Vec<(Point2<f64>, f64)>,
+    object_chunks: Vec<RunDisc>,
     /// The same for `robot_sweep`.
-    robot_chunks: Vec<(Point2<f64>, f64)>,
+    robot_chunks: Vec<RunDisc>,
 }
+
+/// The disc holding the origins of a run of swept placements: centre (stationary frame)
+/// and radius.
+type RunDisc = (Point2<f64>, f64);
 
 /// Placements of a swept footprint that [`ExpRrtPlanner::push_verdict`] first tries to
 /// clear at once, by one clearance-field lookup for the disc holding them all.
@@ -448,7 +457,7 @@ const SWEEP_CHUNK: usize = 8;
 
 /// Each run of [`SWEEP_CHUNK`] placements' centre and spread (see
 /// [`Primitive::object_chunks`]).
-fn sweep_chunks(sweep: &[Isometry2<f64>]) -> Vec<(Point2<f64>, f64)> {
+fn sweep_chunks(sweep: &[Isometry2<f64>]) -> Vec<RunDisc> {
     sweep
         .chunks(SWEEP_CHUNK)
         .map(|run| {
@@ -1118,6 +1127,7 @@ impl ExpRrtPlanner {
             collision_checks: counters.full_checks,
             broad_phase_clear: counters.broad_phase_clear,
             shape_checks: counters.shape_checks,
+            bulk_clears: counters.bulk_clears.iter().sum(),
             transit_rejections: counters.transit_rejections,
             transit_searches: counters.transit_searches,
             search_time: search.elapsed,
@@ -1219,16 +1229,13 @@ impl ExpRrtPlanner {
             return PushVerdict::Free;
         }
         // Whether `shape` at `at` collides or, with `allowed`, cuts deeper than that.
-        let mut hits = |shape: &PlacedShape, at: &Isometry2<f64>, allowed: Option<f64>| {
+        let mut hits = |shape: &PlacedShape, at: &Isometry2<f64>| {
             c.shape_checks += 1;
-            match allowed {
-                None => self.checker.collides(shape, at),
-                Some(d) => self.checker.penetration(shape, at) > d,
-            }
+            self.checker.collides(shape, at)
         };
         // The final mean first: the likeliest to collide of all the placements.
         let mean = *g_s * prim.mean;
-        if hits(&self.object, mean.isometry(), None) {
+        if hits(&self.object, mean.isometry()) {
             return PushVerdict::MeanCollides;
         }
         if self.config.check_sigma_points {
@@ -1248,7 +1255,9 @@ impl ExpRrtPlanner {
                     self.checker
                         .all_clear_within(&self.object, &mean.position(), spread)
                 });
-                if !all_clear {
+                if all_clear {
+                    c.bulk_clears[0] += 1;
+                } else {
                     let points = if let Some(root) = &prim.root {
                         // The stationary frame's root turned into the global frame: the same
                         // points as the widened global distribution's (to rounding), with no
@@ -1260,7 +1269,7 @@ impl ExpRrtPlanner {
                         expected().surface_points(self.config.sigma)
                     };
                     for (k, pose) in points.iter().enumerate() {
-                        if hits(&self.object, pose.isometry(), None) {
+                        if hits(&self.object, pose.isometry()) {
                             return if k < 6 {
                                 PushVerdict::SigmaPointCollides(k + 1)
                             } else {
@@ -1274,7 +1283,7 @@ impl ExpRrtPlanner {
                     .iter()
                     .enumerate()
                 {
-                    if hits(&self.object, sp.pose.isometry(), None) {
+                    if hits(&self.object, sp.pose.isometry()) {
                         return PushVerdict::SigmaPointCollides(k + 1);
                     }
                 }
@@ -1284,9 +1293,9 @@ impl ExpRrtPlanner {
         if let Some(k) = self.sweep_hit(
             &self.object,
             iso,
-            &prim.object_sweep,
-            &prim.object_chunks,
+            (&prim.object_sweep, &prim.object_chunks),
             sweep_allowed,
+            1,
             c,
         ) {
             return PushVerdict::ObjectSweepCollides(k);
@@ -1294,9 +1303,9 @@ impl ExpRrtPlanner {
         if let Some(k) = self.sweep_hit(
             &self.robot_pushing,
             iso,
-            &prim.robot_sweep,
-            &prim.robot_chunks,
+            (&prim.robot_sweep, &prim.robot_chunks),
             None,
+            2,
             c,
         ) {
             return PushVerdict::RobotSweepCollides(k);
@@ -1304,20 +1313,22 @@ impl ExpRrtPlanner {
         PushVerdict::Free
     }
 
-    /// The first of `placements` (in the stationary frame, placed by `iso`) at which
-    /// `shape` collides or, with `allowed`, cuts deeper than that. Each run of
+    /// The first of `placements` (in the stationary frame, placed by `iso`; `chunks` their
+    /// runs' discs, [`sweep_chunks`]) at which `shape` collides or, with `allowed`, cuts
+    /// deeper than that. Each run of
     /// [`SWEEP_CHUNK`] placements is first cleared at once where the clearance field shows
     /// the disc holding it clear (not with `allowed`: a start in contact), and tested one
-    /// by one otherwise.
+    /// by one otherwise. `kind` indexes [`Counters::bulk_clears`].
     fn sweep_hit(
         &self,
         shape: &PlacedShape,
         iso: &Isometry2<f64>,
-        placements: &[Isometry2<f64>],
-        chunks: &[(Point2<f64>, f64)],
+        (placements, chunks): (&[Isometry2<f64>], &[RunDisc]),
         allowed: Option<f64>,
+        kind: usize,
         c: &mut Counters,
     ) -> Option<usize> {
+        debug_assert_eq!(chunks.len(), placements.len().div_ceil(SWEEP_CHUNK));
         for (run, (run_placements, (center, spread))) in
             placements.chunks(SWEEP_CHUNK).zip(chunks).enumerate()
         {
@@ -1326,6 +1337,7 @@ impl ExpRrtPlanner {
                     .checker
                     .all_clear_within(shape, &(iso * center), *spread)
             {
+                c.bulk_clears[kind] += 1;
                 continue;
             }
             for (j, local) in run_placements.iter().enumerate() {
@@ -1502,6 +1514,9 @@ struct Counters {
     full_checks: u64,
     broad_phase_clear: u64,
     shape_checks: u64,
+    /// Bulk clears of a push's outcome points, of runs of its object sweep and of its
+    /// robot sweep.
+    bulk_clears: [u64; 3],
     transit_rejections: u64,
     transit_searches: u64,
     transit_cache_hits: u64,
@@ -1948,7 +1963,7 @@ mod tests {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/maps");
         let library = kinematic_library(&KinematicSpec::default());
         let mut rng = rng_from_seed(7);
-        let (mut bulk_outcome, mut bulk_runs) = (0u32, 0u32);
+        let mut bulk = [0u64; 3];
         let mut kinds = std::collections::HashSet::new();
         for name in ["office", "maze", "warehouse"] {
             let map = Map::load(dir.join(format!("{name}.toml"))).expect("shipped map");
@@ -1972,34 +1987,19 @@ mod tests {
                 );
                 for i in 0..planner.primitives.len() {
                     let want = one_by_one(&planner, i, &g_s);
-                    let got = planner.push_verdict(i, &g_s, None, &mut Counters::default());
+                    let mut c = Counters::default();
+                    let got = planner.push_verdict(i, &g_s, None, &mut c);
                     assert_eq!(got, want, "{name}: primitive {i} from {g_s:?}");
                     kinds.insert(std::mem::discriminant(&got));
-                    let prim = &planner.primitives[i];
-                    let mean = g_s * prim.mean;
-                    if prim.surface_spread.is_some_and(|s| {
-                        planner
-                            .checker
-                            .all_clear_within(&planner.object, &mean.position(), s)
-                    }) {
-                        bulk_outcome += 1;
-                    }
-                    for (center, spread) in &prim.robot_chunks {
-                        if planner.checker.all_clear_within(
-                            &planner.robot_pushing,
-                            &(g_s.isometry() * center),
-                            *spread,
-                        ) {
-                            bulk_runs += 1;
-                        }
+                    for (b, n) in bulk.iter_mut().zip(c.bulk_clears) {
+                        *b += n;
                     }
                 }
             }
         }
-        assert!(
-            bulk_outcome > 1000 && bulk_runs > 1000,
-            "{bulk_outcome} {bulk_runs}"
-        );
+        // Counted where push_verdict took the bulk path: its outcome points, runs of the
+        // object's sweep and of the robot's.
+        assert!(bulk.iter().all(|&n| n > 500), "{bulk:?}");
         // Free, mean, sigma point, surface point, object sweep, robot sweep.
         assert_eq!(kinds.len(), 6, "{kinds:?}");
     }

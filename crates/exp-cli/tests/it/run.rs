@@ -241,6 +241,13 @@ fn every_command_has_help_with_an_example() {
         .args(["demo", "--help"])
         .assert()
         .stdout(predicate::str::contains("Example"));
+    for sub in ["eval", "compare", "plot"] {
+        exp()
+            .args(["bench", sub, "--help"])
+            .assert()
+            .success()
+            .stdout(predicate::str::contains("Example"));
+    }
 }
 
 /// The CI smoke variant of the evaluation benchmark: one object, one map, a few trials.

@@ -193,7 +193,6 @@ proptest! {
         // GJK and GJK-EPA agree to their tolerances (relative, ~5e-8 of the distances).
         prop_assert!((got - want).abs() <= 1e-6, "{} against {} for {:?}-{:?} r {}", got, want, a, b, r);
     }
-
 }
 
 proptest! {
