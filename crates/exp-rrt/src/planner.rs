@@ -61,7 +61,7 @@ use crate::rrt::{
     Deadline, Extender, GoalRegion, IterationLimit, NodeLimit, NodeRef, Rrt, StateSampler,
     TreeExport,
 };
-use crate::transit::{DiscSpace, TransitConfig, plan_disc_path_within, polyline_poses};
+use crate::transit::{DiscSpace, TransitConfig, detour_within, polyline_poses};
 
 /// The clearance from the obstacles that the robot's footprint keeps (or does not lose, if
 /// it starts with less) while it moves straight out of a spot where its grown disc touches
@@ -998,7 +998,7 @@ impl ExpRrtPlanner {
                 Some(vec![a2, b2])
             } else {
                 counters.transit_searches += 1;
-                plan_disc_path_within(&space, a2, b2, &self.config.transit, max_nodes, rng)
+                detour_within(&space, a2, b2, &self.config.transit, max_nodes, rng)
             }?;
             let mut pts = Vec::with_capacity(core.len() + 2);
             if a2 != a {

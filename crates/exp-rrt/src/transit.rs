@@ -507,6 +507,28 @@ pub fn plan_disc_path_within(
     if space.segment_free(&from, &to) {
         return Some(vec![from, to]);
     }
+    detour_within(space, from, to, config, max_nodes, rng)
+}
+
+/// The twelve directions of [`detour_within`]'s waypoints round the object.
+static VIA_DIRECTIONS: std::sync::LazyLock<[exp_core::na::Vector2<f64>; 12]> =
+    std::sync::LazyLock::new(|| {
+        std::array::from_fn(|k| {
+            let a = f64::from(k as u8) * std::f64::consts::TAU / 12.0;
+            exp_core::na::Vector2::new(a.cos(), a.sin())
+        })
+    });
+
+/// [`plan_disc_path_within`] for a transit whose straight segment is known to be blocked:
+/// the one-waypoint detours, then the RRT.
+pub(crate) fn detour_within(
+    space: &DiscSpace<'_>,
+    from: Point2<f64>,
+    to: Point2<f64>,
+    config: &TransitConfig,
+    max_nodes: usize,
+    rng: &mut DetRng,
+) -> Option<Vec<Point2<f64>>> {
     if !space.point_free(&from) || !space.point_free(&to) {
         return None;
     }
@@ -515,12 +537,7 @@ pub fn plan_disc_path_within(
         let reach = o.shape.compute_local_aabb().extents().norm() / 2.0 + space.radius;
         let mut vias: Vec<(f64, Point2<f64>)> = [0.15, 0.6]
             .iter()
-            .flat_map(|margin| {
-                (0..12).map(move |k| {
-                    let a = f64::from(k) * std::f64::consts::TAU / 12.0;
-                    c + exp_core::na::Vector2::new(a.cos(), a.sin()) * (reach + margin)
-                })
-            })
+            .flat_map(|margin| VIA_DIRECTIONS.iter().map(move |u| c + u * (reach + margin)))
             .map(|v| ((v - from).norm() + (to - v).norm(), v))
             .collect();
         vias.sort_by(|a, b| a.0.total_cmp(&b.0));
