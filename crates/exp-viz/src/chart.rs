@@ -318,8 +318,10 @@ pub fn histogram(title: &str, x_label: &str, y_label: &str, samples: &[f64], bin
     let plot_w = w - left - 20.0;
     let plot_h = h - top - bottom;
     let counts = bins.counts(samples);
-    // The count axis in whole numbers: four gridlines a whole number apart.
-    let cmax = (counts.iter().copied().max().unwrap_or(0).max(1).div_ceil(4) * 4) as f64;
+    // The count axis in whole numbers: four gridlines a round whole number apart (1, 2
+    // or 5 times a power of ten).
+    let highest = counts.iter().copied().max().unwrap_or(0).max(1) as f64;
+    let cmax = 4.0 * nice_step(highest / 4.0).max(1.0).ceil();
     let mut s = header(w, h, title);
     axes(&mut s, left, top, plot_w, plot_h, cmax, y_label);
     let bw = plot_w / counts.len() as f64;

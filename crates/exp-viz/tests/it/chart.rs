@@ -160,6 +160,26 @@ fn counts_and_whole_numbers_are_labelled_as_whole_numbers() {
             "{k}: {svg}"
         );
     }
+    // A count axis up to a round number: a highest bar of 351 gets gridlines 100 apart
+    // (up to 400), not 88.
+    let many: Vec<f64> = std::iter::repeat_n(1.0, 351).chain([3.0]).collect();
+    let svg = histogram(
+        "Re-plans",
+        "re-plans",
+        "runs",
+        &many,
+        Bins::Linear {
+            lo: -0.5,
+            hi: 4.5,
+            n: 5,
+        },
+    );
+    for k in ["0", "100", "200", "300", "400"] {
+        assert!(
+            svg.contains(&format!("text-anchor=\"end\">{k}</text>")),
+            "{k}: {svg}"
+        );
+    }
     // Wide ranges get round steps; short ones the step's decimals, the end 0.3 included
     // (0.3 / 0.1 is 2.9999999999999996).
     let cases: [(f64, f64, usize, &[&str]); 3] = [
