@@ -244,6 +244,17 @@ impl<A, B> PoseGaussian<A, B> {
         surface_points_from(mean.to_vector(), root)
     }
 
+    /// [`PoseGaussian::surface_points_at`] one point at a time, in the same order and to
+    /// the same bits: for a test that stops at the first point that fails, the points
+    /// after it are never made.
+    pub fn surface_points_iter(
+        mean: &Se2<A, B>,
+        root: &Matrix3<f64>,
+    ) -> impl ExactSizeIterator<Item = Se2<A, B>> + use<A, B> {
+        let (mean, root) = (mean.to_vector(), *root);
+        (0..26).map(move |k| surface_point_from(&mean, &root, k))
+    }
+
     /// Mahalanobis distance of `pose` from the mean, the angle difference wrapped.
     ///
     /// Degenerate directions (eigenvalues below 1e-9 of the largest, or exactly zero) use a
@@ -468,40 +479,50 @@ impl Welford {
     }
 }
 
+/// The 26 unit directions of [`PoseGaussian::surface_points`] in the whitened space, in
+/// their order: the 6 axes, the 12 edges, the 8 corners.
+static SURFACE_DIRECTIONS: std::sync::LazyLock<[Vector3<f64>; 26]> =
+    std::sync::LazyLock::new(|| {
+        let (h, t) = (std::f64::consts::FRAC_1_SQRT_2, 1.0 / 3f64.sqrt());
+        let mut dirs = [Vector3::zeros(); 26];
+        let mut n = 0;
+        let mut push = |v: Vector3<f64>| {
+            dirs[n] = v;
+            n += 1;
+        };
+        for i in 0..3 {
+            for sign in [1.0, -1.0] {
+                let mut v = Vector3::zeros();
+                v[i] = sign;
+                push(v);
+            }
+        }
+        for (i, j) in [(0, 1), (0, 2), (1, 2)] {
+            for (a, b) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+                let mut v = Vector3::zeros();
+                v[i] = a * h;
+                v[j] = b * h;
+                push(v);
+            }
+        }
+        for a in [1.0, -1.0] {
+            for b in [1.0, -1.0] {
+                for c in [1.0, -1.0] {
+                    push(Vector3::new(a * t, b * t, c * t));
+                }
+            }
+        }
+        dirs
+    });
+
 /// The 26 points of [`PoseGaussian::surface_points`] around `mean` (x, y, theta) through
 /// the root `s`.
 fn surface_points_from<A, B>(mean: Vector3<f64>, s: &Matrix3<f64>) -> [Se2<A, B>; 26] {
-    let (h, t) = (std::f64::consts::FRAC_1_SQRT_2, 1.0 / 3f64.sqrt());
-    let mut dirs = [Vector3::zeros(); 26];
-    let mut n = 0;
-    let mut push = |v: Vector3<f64>| {
-        dirs[n] = v;
-        n += 1;
-    };
-    for i in 0..3 {
-        for sign in [1.0, -1.0] {
-            let mut v = Vector3::zeros();
-            v[i] = sign;
-            push(v);
-        }
-    }
-    for (i, j) in [(0, 1), (0, 2), (1, 2)] {
-        for (a, b) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
-            let mut v = Vector3::zeros();
-            v[i] = a * h;
-            v[j] = b * h;
-            push(v);
-        }
-    }
-    for a in [1.0, -1.0] {
-        for b in [1.0, -1.0] {
-            for c in [1.0, -1.0] {
-                push(Vector3::new(a * t, b * t, c * t));
-            }
-        }
-    }
-    dirs.map(|u| {
-        let v = mean + s * u;
-        Se2::new_unchecked(v.x, v.y, v.z)
-    })
+    std::array::from_fn(|k| surface_point_from(&mean, s, k))
+}
+
+/// Point `k` of [`surface_points_from`].
+fn surface_point_from<A, B>(mean: &Vector3<f64>, s: &Matrix3<f64>, k: usize) -> Se2<A, B> {
+    let v = mean + s * SURFACE_DIRECTIONS[k];
+    Se2::new_unchecked(v.x, v.y, v.z)
 }

@@ -1258,17 +1258,23 @@ impl ExpRrtPlanner {
                 if all_clear {
                     c.bulk_clears[0] += 1;
                 } else {
-                    let points = if let Some(root) = &prim.root {
+                    // Made one at a time: the test stops at the first that collides.
+                    let points = prim.root.as_ref().map(|root| {
                         // The stationary frame's root turned into the global frame: the same
                         // points as the widened global distribution's (to rounding), with no
                         // eigen-decomposition.
                         let (c, s) = (iso.rotation.re, iso.rotation.im);
                         let j = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
-                        PoseGaussian::surface_points_at(&mean, &(j * root * j.transpose()))
-                    } else {
-                        expected().surface_points(self.config.sigma)
-                    };
-                    for (k, pose) in points.iter().enumerate() {
+                        PoseGaussian::surface_points_iter(&mean, &(j * root * j.transpose()))
+                    });
+                    let fallback = points
+                        .is_none()
+                        .then(|| expected().surface_points(self.config.sigma));
+                    let points = points
+                        .into_iter()
+                        .flatten()
+                        .chain(fallback.into_iter().flatten());
+                    for (k, pose) in points.enumerate() {
                         if hits(&self.object, pose.isometry()) {
                             return if k < 6 {
                                 PushVerdict::SigmaPointCollides(k + 1)

@@ -229,6 +229,16 @@ proptest! {
         for (a, b) in direct.iter().zip(&turned) {
             prop_assert!(a.distance(b) < 1e-9 && a.angle_to(b) < 1e-9, "{a:?} against {b:?}");
         }
+        // One at a time, the same points to the bit.
+        let one_by_one: Vec<_> = PoseGaussian::<Global, Object>::surface_points_iter(
+            &(g_s * mean),
+            &(j * root * j.transpose()),
+        )
+        .collect();
+        prop_assert_eq!(one_by_one.len(), 26);
+        for (a, b) in one_by_one.iter().zip(&turned) {
+            prop_assert_eq!(a.to_array().map(f64::to_bits), b.to_array().map(f64::to_bits));
+        }
     }
 }
 
