@@ -726,7 +726,7 @@ impl ExpRrtPlanner {
         let i = self.primitives.iter().position(|p| p.id == experience)?;
         let mut counters = Counters::default();
         let depth = self.start_contact(object_start);
-        Some(self.push_verdict(i, &object_start.retag(), depth, &mut counters))
+        Some(self.push_verdict(i, &object_start.retag(), depth, &mut counters, false))
     }
 
     /// One random sample of the search: a uniform pose in the map bounds, redrawn (up to
@@ -1197,16 +1197,24 @@ impl ExpRrtPlanner {
         start_depth: Option<f64>,
         c: &mut Counters,
     ) -> bool {
-        self.push_verdict(i, g_s, start_depth, c) == PushVerdict::Free
+        self.push_verdict(i, g_s, start_depth, c, true) == PushVerdict::Free
     }
 
-    /// [`ExpRrtPlanner::push_free`] with the first check that failed.
+    /// [`ExpRrtPlanner::push_free`] with the first check that failed. With
+    /// `robot_start_first`, the robot where the push begins is tested before the outcome:
+    /// the same verdict whether free or not, but not always the same first failure. In
+    /// the benchmark's searches, 1 push check in 5 that passes the broad phase fails
+    /// there, where the robot would stand between the object and the furniture, and all
+    /// but 0.3% of the pushes whose robot sweep collides collide at its start (4
+    /// objects, 3 maps, 2 trials each, at a212a8c); tested after the outcome's 27
+    /// placements, it was found last.
     fn push_verdict(
         &self,
         i: usize,
         g_s: &Se2<Global, Stationary>,
         start_depth: Option<f64>,
         c: &mut Counters,
+        robot_start_first: bool,
     ) -> PushVerdict {
         c.full_checks += 1;
         let prim = &self.primitives[i];
@@ -1233,6 +1241,13 @@ impl ExpRrtPlanner {
             c.shape_checks += 1;
             self.checker.collides(shape, at)
         };
+        // The placement the robot sweep's test would make first, to the same bits.
+        if robot_start_first
+            && let Some(start) = prim.robot_sweep.first()
+            && hits(&self.robot_pushing, &(iso * start))
+        {
+            return PushVerdict::RobotSweepCollides(0);
+        }
         // The final mean first: the likeliest to collide of all the placements.
         let mean = *g_s * prim.mean;
         if hits(&self.object, mean.isometry()) {
@@ -1971,6 +1986,8 @@ mod tests {
         let mut rng = rng_from_seed(7);
         let mut bulk = [0u64; 3];
         let mut kinds = std::collections::HashSet::new();
+        // Verdicts the robot's start found first.
+        let mut robot_first = 0;
         for name in ["office", "maze", "warehouse"] {
             let map = Map::load(dir.join(format!("{name}.toml"))).expect("shipped map");
             // The benchmark's planner (exp-lab's `RunOptions`): the 20 more points of the
@@ -1994,8 +2011,20 @@ mod tests {
                 for i in 0..planner.primitives.len() {
                     let want = one_by_one(&planner, i, &g_s);
                     let mut c = Counters::default();
-                    let got = planner.push_verdict(i, &g_s, None, &mut c);
+                    let got = planner.push_verdict(i, &g_s, None, &mut c, false);
                     assert_eq!(got, want, "{name}: primitive {i} from {g_s:?}");
+                    // The planner's order, the robot's start first: free exactly when
+                    // the one-by-one test is, and only ever failing first at that start.
+                    let quick = planner.push_verdict(i, &g_s, None, &mut Counters::default(), true);
+                    assert_eq!(
+                        quick == PushVerdict::Free,
+                        want == PushVerdict::Free,
+                        "{name}: primitive {i} from {g_s:?}"
+                    );
+                    if quick != want {
+                        assert_eq!(quick, PushVerdict::RobotSweepCollides(0));
+                        robot_first += 1;
+                    }
                     kinds.insert(std::mem::discriminant(&got));
                     for (b, n) in bulk.iter_mut().zip(c.bulk_clears) {
                         *b += n;
@@ -2008,5 +2037,6 @@ mod tests {
         assert!(bulk.iter().all(|&n| n > 500), "{bulk:?}");
         // Free, mean, sigma point, surface point, object sweep, robot sweep.
         assert_eq!(kinds.len(), 6, "{kinds:?}");
+        assert!(robot_first > 100, "{robot_first}");
     }
 }
