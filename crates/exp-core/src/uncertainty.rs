@@ -247,6 +247,7 @@ impl<A, B> PoseGaussian<A, B> {
     /// [`PoseGaussian::surface_points_at`] one point at a time, in the same order and to
     /// the same bits: for a test that stops at the first point that fails, the points
     /// after it are never made.
+    #[must_use]
     pub fn surface_points_iter(
         mean: &Se2<A, B>,
         root: &Matrix3<f64>,

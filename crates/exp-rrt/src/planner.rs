@@ -1219,20 +1219,7 @@ impl ExpRrtPlanner {
         c.full_checks += 1;
         let prim = &self.primitives[i];
         let iso = g_s.isometry();
-        // Broad phase: the box around everything this check would place.
-        let [x0, x1, y0, y1] = prim.local_box;
-        let corners = [
-            iso.transform_point(&Point2::new(x0, y0)),
-            iso.transform_point(&Point2::new(x1, y0)),
-            iso.transform_point(&Point2::new(x0, y1)),
-            iso.transform_point(&Point2::new(x1, y1)),
-        ];
-        let (mut lo, mut hi) = (corners[0], corners[0]);
-        for p in &corners[1..] {
-            lo = lo.inf(p);
-            hi = hi.sup(p);
-        }
-        if self.checker.region_clear(&Aabb::new(lo, hi)) {
+        if self.broad_phase_clear(prim, iso) {
             c.broad_phase_clear += 1;
             return PushVerdict::Free;
         }
@@ -1332,6 +1319,20 @@ impl ExpRrtPlanner {
             return PushVerdict::RobotSweepCollides(k);
         }
         PushVerdict::Free
+    }
+
+    /// The broad phase of [`ExpRrtPlanner::push_verdict`]: whether the box around
+    /// everything its checks would place, `prim` placed by `iso`, is clear of obstacles.
+    fn broad_phase_clear(&self, prim: &Primitive, iso: &Isometry2<f64>) -> bool {
+        let [x0, x1, y0, y1] = prim.local_box;
+        let corners = [(x0, y0), (x1, y0), (x0, y1), (x1, y1)]
+            .map(|(x, y)| iso.transform_point(&Point2::new(x, y)));
+        let (mut lo, mut hi) = (corners[0], corners[0]);
+        for p in &corners[1..] {
+            lo = lo.inf(p);
+            hi = hi.sup(p);
+        }
+        self.checker.region_clear(&Aabb::new(lo, hi))
     }
 
     /// The first of `placements` (in the stationary frame, placed by `iso`; `chunks` their
@@ -1934,15 +1935,7 @@ mod tests {
     fn one_by_one(p: &ExpRrtPlanner, i: usize, g_s: &Se2<Global, Stationary>) -> PushVerdict {
         let prim = &p.primitives[i];
         let iso = g_s.isometry();
-        let [x0, x1, y0, y1] = prim.local_box;
-        let corners = [(x0, y0), (x1, y0), (x0, y1), (x1, y1)]
-            .map(|(x, y)| iso.transform_point(&Point2::new(x, y)));
-        let (mut lo, mut hi) = (corners[0], corners[0]);
-        for q in &corners[1..] {
-            lo = lo.inf(q);
-            hi = hi.sup(q);
-        }
-        if p.checker.region_clear(&Aabb::new(lo, hi)) {
+        if p.broad_phase_clear(prim, iso) {
             return PushVerdict::Free;
         }
         let mean = *g_s * prim.mean;
