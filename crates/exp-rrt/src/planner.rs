@@ -993,23 +993,26 @@ impl ExpRrtPlanner {
                 Some(p)
             }
         };
-        let result = escape(from).zip(escape(to)).and_then(|(a2, b2)| {
-            let core = if space.segment_free(&a2, &b2) {
-                Some(vec![a2, b2])
-            } else {
-                counters.transit_searches += 1;
-                detour_within(&space, a2, b2, &self.config.transit, max_nodes, rng)
-            }?;
-            let mut pts = Vec::with_capacity(core.len() + 2);
-            if a2 != a {
-                pts.push(a);
-            }
-            pts.extend(core);
-            if b2 != b {
-                pts.push(b);
-            }
-            Some(pts)
-        });
+        // The push start's escape only where the robot's has one: a transit needs both.
+        let result = escape(from)
+            .and_then(|a2| Some((a2, escape(to)?)))
+            .and_then(|(a2, b2)| {
+                let core = if space.segment_free(&a2, &b2) {
+                    Some(vec![a2, b2])
+                } else {
+                    counters.transit_searches += 1;
+                    detour_within(&space, a2, b2, &self.config.transit, max_nodes, rng)
+                }?;
+                let mut pts = Vec::with_capacity(core.len() + 2);
+                if a2 != a {
+                    pts.push(a);
+                }
+                pts.extend(core);
+                if b2 != b {
+                    pts.push(b);
+                }
+                Some(pts)
+            });
         counters.transit_time += started.elapsed();
         result
     }
