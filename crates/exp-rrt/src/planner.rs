@@ -61,7 +61,7 @@ use crate::rrt::{
     Deadline, Extender, GoalRegion, IterationLimit, NodeLimit, NodeRef, Rrt, StateSampler,
     TreeExport,
 };
-use crate::transit::{DiscSpace, TransitConfig, detour_within, polyline_poses};
+use crate::transit::{DiscSpace, TransitConfig, ViaLegs, detour_within, polyline_poses};
 
 /// The clearance from the obstacles that the robot's footprint keeps (or does not lose, if
 /// it starts with less) while it moves straight out of a spot where its grown disc touches
@@ -847,7 +847,7 @@ impl ExpRrtPlanner {
             object,
             self.config.transit.max_nodes,
             rng,
-            &mut counters,
+            (&mut counters, None),
         )
         .map(|pts| self.transit_poses(&pts, from, to))
     }
@@ -963,7 +963,8 @@ impl ExpRrtPlanner {
     /// footprint stands clear but whose grown disc overlaps an obstacle (a square robot
     /// backed into a corner, or parked next to a table) first escapes straight, without
     /// turning, to where the grown disc is clear ([`ExpRrtPlanner::disc_escape`]); a push start like that is approached
-    /// the same way, in reverse.
+    /// the same way, in reverse. With `legs`, the detours' first legs are kept for the
+    /// transits that follow from the same start ([`ViaLegs`]).
     fn transit_points(
         &self,
         from: &Se2<Global, Robot>,
@@ -971,7 +972,7 @@ impl ExpRrtPlanner {
         object: &Se2<Global, Object>,
         max_nodes: usize,
         rng: &mut DetRng,
-        counters: &mut Counters,
+        (counters, legs): (&mut Counters, Option<&mut ViaLegs>),
     ) -> Option<Vec<Point2<f64>>> {
         let started = Instant::now();
         let (a, b) = (from.position(), to.position());
@@ -1001,7 +1002,7 @@ impl ExpRrtPlanner {
                     Some(vec![a2, b2])
                 } else {
                     counters.transit_searches += 1;
-                    detour_within(&space, a2, b2, &self.config.transit, max_nodes, rng)
+                    detour_within(&space, a2, b2, &self.config.transit, max_nodes, rng, legs)
                 }?;
                 let mut pts = Vec::with_capacity(core.len() + 2);
                 if a2 != a {
@@ -1094,6 +1095,7 @@ impl ExpRrtPlanner {
             sims: vec![0.0; self.primitives.len()],
             goal: goal_region,
             transit_cache: Vec::new(),
+            via_legs: ViaLegs::default(),
             counters: Counters::default(),
             start_depth,
         };
@@ -1680,6 +1682,8 @@ struct PushExtender<'p> {
     goal: PoseGoal,
     /// Recent transits: (node index, push start position) and what was found.
     transit_cache: Vec<TransitKey>,
+    /// The detours' first legs from the push tree's recent nodes ([`ViaLegs`]).
+    via_legs: ViaLegs,
     counters: Counters,
     /// The start's penetration depth when it is planned from in contact.
     start_depth: Option<f64>,
@@ -1781,7 +1785,7 @@ impl PushExtender<'_> {
                             planner.config.transit.search_max_nodes
                         },
                         rng,
-                        &mut self.counters,
+                        (&mut self.counters, Some(&mut self.via_legs)),
                     );
                     if self.transit_cache.len() >= TRANSIT_CACHE {
                         self.transit_cache.remove(0);

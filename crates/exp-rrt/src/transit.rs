@@ -507,7 +507,7 @@ pub fn plan_disc_path_within(
     if space.segment_free(&from, &to) {
         return Some(vec![from, to]);
     }
-    detour_within(space, from, to, config, max_nodes, rng)
+    detour_within(space, from, to, config, max_nodes, rng, None)
 }
 
 /// The twelve directions of [`detour_within`]'s waypoints round the object.
@@ -519,8 +519,73 @@ static VIA_DIRECTIONS: std::sync::LazyLock<[exp_core::na::Vector2<f64>; 12]> =
         })
     });
 
+/// How many starts [`ViaLegs`] keeps the first legs of.
+const VIA_LEG_STARTS: usize = 8;
+
+/// The first legs of [`detour_within`]'s detours, kept across transits that start at the
+/// same point around the object at the same pose (the transits to the push starts from one
+/// node of the push tree): for each start (its point's and the object pose's bits), whether
+/// the disc moves freely from it to each of the 24 waypoints.
+///
+/// A leg's verdict depends on the transit's end only where the end's zone
+/// ([`TRANSIT_END_ZONE_M`]) reaches the leg, where the disc may come as close to the object
+/// as the end does. So a verdict is kept only when its end's zone, and used only when the
+/// present end's zone, stays at least a millimetre off the leg: there the leg is tested in
+/// the same pieces with the same allowances, and the verdict is the same to the bit.
+#[derive(Debug, Default)]
+pub(crate) struct ViaLegs {
+    starts: Vec<([u64; 6], [Option<bool>; 24])>,
+    /// Verdicts looked up instead of tested.
+    hits: u64,
+}
+
+impl ViaLegs {
+    /// The verdicts kept for `from` with the object at `iso`, made room for if new (the
+    /// oldest start is dropped).
+    /// The hit counter comes along.
+    fn verdicts(
+        &mut self,
+        from: &Point2<f64>,
+        iso: &Isometry2<f64>,
+    ) -> (&mut [Option<bool>; 24], &mut u64) {
+        let key = [
+            from.x,
+            from.y,
+            iso.translation.x,
+            iso.translation.y,
+            iso.rotation.re,
+            iso.rotation.im,
+        ]
+        .map(f64::to_bits);
+        let i = if let Some(i) = self.starts.iter().position(|(k, _)| *k == key) {
+            i
+        } else {
+            if self.starts.len() >= VIA_LEG_STARTS {
+                self.starts.remove(0);
+            }
+            self.starts.push((key, [None; 24]));
+            self.starts.len() - 1
+        };
+        (&mut self.starts[i].1, &mut self.hits)
+    }
+}
+
+/// Whether the circle of [`TRANSIT_END_ZONE_M`] round `end`, grown by a millimetre, stays
+/// off the segment `a`-`b`.
+fn zone_misses(a: &Point2<f64>, b: &Point2<f64>, end: &Point2<f64>) -> bool {
+    let ab = b - a;
+    let len2 = ab.norm_squared();
+    let t = if len2 > 0.0 {
+        ((end - a).dot(&ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a + ab * t - end).norm() > TRANSIT_END_ZONE_M + 1e-3
+}
+
 /// [`plan_disc_path_within`] for a transit whose straight segment is known to be blocked:
-/// the one-waypoint detours, then the RRT.
+/// the one-waypoint detours (their first legs looked up in, and kept in, `legs` where the
+/// end's zone allows, see [`ViaLegs`]), then the RRT.
 pub(crate) fn detour_within(
     space: &DiscSpace<'_>,
     from: Point2<f64>,
@@ -528,6 +593,7 @@ pub(crate) fn detour_within(
     config: &TransitConfig,
     max_nodes: usize,
     rng: &mut DetRng,
+    legs: Option<&mut ViaLegs>,
 ) -> Option<Vec<Point2<f64>>> {
     if !space.point_free(&from) || !space.point_free(&to) {
         return None;
@@ -535,14 +601,27 @@ pub(crate) fn detour_within(
     if let Some(o) = &space.object {
         let c = Point2::from(o.iso.translation.vector);
         let reach = o.shape.compute_local_aabb().extents().norm() / 2.0 + space.radius;
-        let mut vias: Vec<(f64, Point2<f64>)> = [0.15, 0.6]
+        let mut vias: Vec<(f64, usize, Point2<f64>)> = [0.15, 0.6]
             .iter()
             .flat_map(|margin| VIA_DIRECTIONS.iter().map(move |u| c + u * (reach + margin)))
-            .map(|v| ((v - from).norm() + (to - v).norm(), v))
+            .enumerate()
+            .map(|(k, v)| ((v - from).norm() + (to - v).norm(), k, v))
             .collect();
         vias.sort_by(|a, b| a.0.total_cmp(&b.0));
-        for (_, v) in vias {
-            if space.segment_free(&from, &v) && space.segment_free(&v, &to) {
+        let mut kept = legs.map(|l| l.verdicts(&from, &o.iso));
+        for (_, k, v) in vias {
+            let first = match kept.as_mut() {
+                Some((kept, hits)) if zone_misses(&from, &v, &to) => {
+                    if let Some(known) = kept[k] {
+                        **hits += 1;
+                        known
+                    } else {
+                        *kept[k].insert(space.segment_free(&from, &v))
+                    }
+                }
+                _ => space.segment_free(&from, &v),
+            };
+            if first && space.segment_free(&v, &to) {
                 return Some(vec![from, v, to]);
             }
         }
@@ -663,4 +742,90 @@ pub fn polyline_poses(
         out.push(Se2::new_unchecked(p.x, p.y, from.theta() + turn * f));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use std::f64::consts::PI;
+    use std::path::Path;
+
+    use exp_core::Map;
+    use exp_core::na::{Isometry2, Point2, Vector2};
+    use exp_core::parry2d::shape::SharedShape;
+    use exp_core::rng::rng_from_seed;
+    use rand::RngExt as _;
+
+    use super::{DiscSpace, TransitConfig, ViaLegs, detour_within};
+    use crate::collision::MapChecker;
+
+    /// The detours' first legs kept across transits from one start give every transit the
+    /// detour it finds testing each leg: random object poses on a shipped map, a start and
+    /// 12 ends around the object (touching it, overlapping it a little, or clear of it),
+    /// each end planned with the legs kept and without.
+    #[test]
+    fn kept_first_legs_never_change_a_detour() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/maps");
+        let map = Map::load(dir.join("office.toml")).expect("shipped map");
+        let checker = MapChecker::new(&map);
+        let shape = SharedShape::cuboid(0.35, 0.25);
+        let radius = 0.3;
+        let config = TransitConfig::default();
+        let mut rng = rng_from_seed(11);
+        let mut legs = ViaLegs::default();
+        let (mut detours, mut compared) = (0, 0);
+        // A point round the object at `iso`: at `gap` from its side (negative: into it).
+        let around = |iso: &Isometry2<f64>, angle: f64, gap: f64| {
+            let u = Vector2::new(angle.cos(), angle.sin());
+            // The box's support distance along u, plus the disc's radius.
+            let reach = 0.35 * u.x.abs() + 0.25 * u.y.abs() + radius + gap;
+            iso * Point2::from(u * reach)
+        };
+        for _ in 0..400 {
+            let iso = Isometry2::new(
+                Vector2::new(rng.random_range(1.0..14.0), rng.random_range(1.0..14.0)),
+                rng.random_range(-PI..PI),
+            );
+            let from = around(
+                &iso,
+                rng.random_range(-PI..PI),
+                rng.random_range(-0.02..0.1),
+            );
+            for _ in 0..12 {
+                let to = around(
+                    &iso,
+                    rng.random_range(-PI..PI),
+                    rng.random_range(-0.02..0.4),
+                );
+                let space = DiscSpace::for_transit(
+                    &checker,
+                    radius,
+                    &shape,
+                    iso,
+                    config.object_clearance_m,
+                    &from,
+                    &to,
+                )
+                .with_obstacle_clearance(config.obstacle_clearance_m);
+                if space.segment_free(&from, &to) {
+                    continue;
+                }
+                let mut r = rng_from_seed(1);
+                let plain = detour_within(&space, from, to, &config, 0, &mut r, None);
+                let kept = detour_within(&space, from, to, &config, 0, &mut r, Some(&mut legs));
+                assert_eq!(kept, plain, "object at {iso:?}, from {from:?} to {to:?}");
+                compared += 1;
+                detours += usize::from(plain.is_some());
+            }
+        }
+        // Both outcomes turn up, and most first legs were looked up.
+        assert!(
+            detours > 200 && compared - detours > 200,
+            "{detours} of {compared}"
+        );
+        assert!(
+            legs.hits > 5_000,
+            "{} hits, {detours} of {compared}",
+            legs.hits
+        );
+    }
 }
