@@ -714,9 +714,11 @@ impl ExpRrtPlanner {
     }
 
     /// Why pushing with `experience` from `object_start` is or is not collision-free: the
-    /// first of the planner's checks that fails, in the order it runs them (final mean,
-    /// sigma points, the object's sweep, the robot's sweep). `None` if the planner does not
-    /// use that experience. For diagnosing a start from which "the tree cannot grow".
+    /// first of the planner's checks that fails, in this order: final mean, sigma points
+    /// (and the surface points), the object's sweep, the robot's sweep. (The search itself
+    /// tests the robot's start first, with the same free or not free.) `None` if the
+    /// planner does not use that experience. For diagnosing a start from which "the tree
+    /// cannot grow".
     #[must_use]
     pub fn explain_push(
         &self,
@@ -1240,7 +1242,7 @@ impl ExpRrtPlanner {
         {
             return PushVerdict::RobotSweepCollides(0);
         }
-        // The final mean first: the likeliest to collide of all the placements.
+        // Then the final mean: the likeliest to collide of the outcome's placements.
         let mean = *g_s * prim.mean;
         if hits(&self.object, mean.isometry()) {
             return PushVerdict::MeanCollides;
@@ -1265,7 +1267,8 @@ impl ExpRrtPlanner {
                 if all_clear {
                     c.bulk_clears[0] += 1;
                 } else {
-                    // Made one at a time: the test stops at the first that collides.
+                    // With the root, made one at a time: the test stops at the first
+                    // that collides.
                     let points = prim.root.as_ref().map(|root| {
                         // The stationary frame's root turned into the global frame: the same
                         // points as the widened global distribution's (to rounding), with no

@@ -522,32 +522,42 @@ static VIA_DIRECTIONS: std::sync::LazyLock<[exp_core::na::Vector2<f64>; 12]> =
 /// How many starts [`ViaLegs`] keeps the first legs of.
 const VIA_LEG_STARTS: usize = 8;
 
+/// What a leg's verdict depends on besides its two points, the object and the space's
+/// fixed parameters ([`leg_context`]): the strict allowance's bits, whether the space has
+/// relaxed ends at all, and the relaxed ends (point and allowance, in bits) whose zones
+/// come within a millimetre of the leg.
+type LegContext = (u64, bool, [Option<[u64; 3]>; 2]);
+
+/// A start's first legs in [`ViaLegs`]: per waypoint, the verdict and its context.
+type StartLegs = [Option<(LegContext, bool)>; 24];
+
 /// The first legs of [`detour_within`]'s detours, kept across transits that start at the
 /// same point around the object at the same pose (the transits to the push starts from one
-/// node of the push tree): for each start (its point's and the object pose's bits), whether
-/// the disc moves freely from it to each of the 24 waypoints.
+/// node of the push tree): for each start (its point's and the object pose's bits), each
+/// of the 24 waypoints' verdict with the [`LegContext`] it was found in.
 ///
-/// A leg's verdict depends on the transit's end only where the end's zone
-/// ([`TRANSIT_END_ZONE_M`]) reaches the leg, where the disc may come as close to the object
-/// as the end does. So a verdict is kept only when its end's zone, and used only when the
-/// present end's zone, stays at least a millimetre off the leg: there the leg is tested in
-/// the same pieces with the same allowances, and the verdict is the same to the bit.
+/// A leg is tested in pieces cut where the zones ([`TRANSIT_END_ZONE_M`]) of the space's
+/// relaxed ends cross it, each piece with the allowance of the zones it lies in. An end
+/// whose zone stays a millimetre off the leg cuts nothing and allows nothing there, so a
+/// verdict found in one context is the verdict in the same context, to the bit, whatever
+/// the ends farther off. The transits from one node share the start's end; the push
+/// start's end differs from transit to transit, and a leg its zone reaches is tested
+/// afresh. The zones are the space's own ends ([`DiscSpace::for_transit`]'s `from` and
+/// `to`), not the detour's ends, which differ from them after an escape.
+///
+/// One `ViaLegs` serves the spaces of one planner only: the disc's radius, the obstacle
+/// and object clearances, the map and the object's shape are not in the key.
 #[derive(Debug, Default)]
 pub(crate) struct ViaLegs {
-    starts: Vec<([u64; 6], [Option<bool>; 24])>,
+    starts: Vec<([u64; 6], StartLegs)>,
     /// Verdicts looked up instead of tested.
     hits: u64,
 }
 
 impl ViaLegs {
     /// The verdicts kept for `from` with the object at `iso`, made room for if new (the
-    /// oldest start is dropped).
-    /// The hit counter comes along.
-    fn verdicts(
-        &mut self,
-        from: &Point2<f64>,
-        iso: &Isometry2<f64>,
-    ) -> (&mut [Option<bool>; 24], &mut u64) {
+    /// oldest start is dropped); the hit counter comes along.
+    fn verdicts(&mut self, from: &Point2<f64>, iso: &Isometry2<f64>) -> (&mut StartLegs, &mut u64) {
         let key = [
             from.x,
             from.y,
@@ -583,9 +593,28 @@ fn zone_misses(a: &Point2<f64>, b: &Point2<f64>, end: &Point2<f64>) -> bool {
     (a + ab * t - end).norm() > TRANSIT_END_ZONE_M + 1e-3
 }
 
+/// The [`LegContext`] of the leg `a`-`b` against the object `o`; `None` for a space with
+/// more than two relaxed ends (a transit has two).
+fn leg_context(o: &ObjectObstacle<'_>, a: &Point2<f64>, b: &Point2<f64>) -> Option<LegContext> {
+    if o.relaxed_ends.len() > 2 {
+        return None;
+    }
+    let mut reaching = [None; 2];
+    for (slot, (e, allowed)) in reaching.iter_mut().zip(&o.relaxed_ends) {
+        if !zone_misses(a, b, e) {
+            *slot = Some([e.x.to_bits(), e.y.to_bits(), allowed.to_bits()]);
+        }
+    }
+    Some((
+        o.allowed_penetration_m.to_bits(),
+        o.relaxed_ends.is_empty(),
+        reaching,
+    ))
+}
+
 /// [`plan_disc_path_within`] for a transit whose straight segment is known to be blocked:
-/// the one-waypoint detours (their first legs looked up in, and kept in, `legs` where the
-/// end's zone allows, see [`ViaLegs`]), then the RRT.
+/// the one-waypoint detours (their first legs looked up in, and kept in, `legs`: see
+/// [`ViaLegs`]), then the RRT.
 pub(crate) fn detour_within(
     space: &DiscSpace<'_>,
     from: Point2<f64>,
@@ -610,15 +639,19 @@ pub(crate) fn detour_within(
         vias.sort_by(|a, b| a.0.total_cmp(&b.0));
         let mut kept = legs.map(|l| l.verdicts(&from, &o.iso));
         for (_, k, v) in vias {
-            let first = match kept.as_mut() {
-                Some((kept, hits)) if zone_misses(&from, &v, &to) => {
-                    if let Some(known) = kept[k] {
+            let context = kept.as_ref().and_then(|_| leg_context(o, &from, &v));
+            let first = match (kept.as_mut(), context) {
+                (Some((kept, hits)), Some(context)) => match kept[k] {
+                    Some((found_in, verdict)) if found_in == context => {
                         **hits += 1;
-                        known
-                    } else {
-                        *kept[k].insert(space.segment_free(&from, &v))
+                        verdict
                     }
-                }
+                    _ => {
+                        let verdict = space.segment_free(&from, &v);
+                        kept[k] = Some((context, verdict));
+                        verdict
+                    }
+                },
                 _ => space.segment_free(&from, &v),
             };
             if first && space.segment_free(&v, &to) {
@@ -755,13 +788,14 @@ mod tests {
     use exp_core::rng::rng_from_seed;
     use rand::RngExt as _;
 
-    use super::{DiscSpace, TransitConfig, ViaLegs, detour_within};
+    use super::{DiscSpace, TransitConfig, ViaLegs, detour_within, leg_context};
     use crate::collision::MapChecker;
 
     /// The detours' first legs kept across transits from one start give every transit the
     /// detour it finds testing each leg: random object poses on a shipped map, a start and
     /// 12 ends around the object (touching it, overlapping it a little, or clear of it),
-    /// each end planned with the legs kept and without.
+    /// each end planned with the legs kept and without. As after the planner's escapes, a
+    /// detour may begin and end up to 40 cm from the space's own ends, whose zones decide.
     #[test]
     fn kept_first_legs_never_change_a_detour() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/maps");
@@ -780,30 +814,43 @@ mod tests {
             let reach = 0.35 * u.x.abs() + 0.25 * u.y.abs() + radius + gap;
             iso * Point2::from(u * reach)
         };
+        // Half the time the detour's end is the space's end, else an escape from it.
+        let escaped = |p: Point2<f64>, rng: &mut exp_core::rng::DetRng| {
+            if rng.random_bool(0.5) {
+                p
+            } else {
+                let a: f64 = rng.random_range(-PI..PI);
+                p + Vector2::new(a.cos(), a.sin()) * rng.random_range(0.05..0.4)
+            }
+        };
         for _ in 0..400 {
             let iso = Isometry2::new(
                 Vector2::new(rng.random_range(1.0..14.0), rng.random_range(1.0..14.0)),
                 rng.random_range(-PI..PI),
             );
-            let from = around(
+            let start = around(
                 &iso,
                 rng.random_range(-PI..PI),
                 rng.random_range(-0.02..0.1),
             );
+            let from = escaped(start, &mut rng);
             for _ in 0..12 {
-                let to = around(
+                // Mostly touching, as push starts are; sometimes clear of the object.
+                let gap = if rng.random_bool(0.8) { 0.03 } else { 0.4 };
+                let end = around(
                     &iso,
                     rng.random_range(-PI..PI),
-                    rng.random_range(-0.02..0.4),
+                    rng.random_range(-0.02..gap),
                 );
+                let to = escaped(end, &mut rng);
                 let space = DiscSpace::for_transit(
                     &checker,
                     radius,
                     &shape,
                     iso,
                     config.object_clearance_m,
-                    &from,
-                    &to,
+                    &start,
+                    &end,
                 )
                 .with_obstacle_clearance(config.obstacle_clearance_m);
                 if space.segment_free(&from, &to) {
@@ -817,15 +864,90 @@ mod tests {
                 detours += usize::from(plain.is_some());
             }
         }
-        // Both outcomes turn up, and most first legs were looked up.
+        // Both outcomes turn up, and first legs were looked up (4,234 with this seed).
         assert!(
             detours > 200 && compared - detours > 200,
             "{detours} of {compared}"
         );
         assert!(
-            legs.hits > 5_000,
+            legs.hits > 2_000,
             "{} hits, {detours} of {compared}",
             legs.hits
+        );
+    }
+
+    /// The law [`ViaLegs`] rests on: two transit spaces round the object at one pose, from
+    /// one start, give a segment the same verdict wherever they give it the same
+    /// [`super::LegContext`]. Segments close along the object, where the allowances
+    /// decide, and ends touching it, mostly within a zone of the segment.
+    #[test]
+    fn a_leg_in_the_same_context_gets_the_same_verdict() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/maps");
+        let map = Map::load(dir.join("office.toml")).expect("shipped map");
+        let checker = MapChecker::new(&map);
+        let shape = SharedShape::cuboid(0.35, 0.25);
+        let radius = 0.3;
+        let config = TransitConfig::default();
+        let mut rng = rng_from_seed(12);
+        let around = |iso: &Isometry2<f64>, angle: f64, gap: f64| {
+            let u = Vector2::new(angle.cos(), angle.sin());
+            let reach = 0.35 * u.x.abs() + 0.25 * u.y.abs() + radius + gap;
+            iso * Point2::from(u * reach)
+        };
+        let (mut same, mut differ) = (0, 0);
+        for _ in 0..2000 {
+            let iso = Isometry2::new(
+                Vector2::new(rng.random_range(1.0..14.0), rng.random_range(1.0..14.0)),
+                rng.random_range(-PI..PI),
+            );
+            let start = around(
+                &iso,
+                rng.random_range(-PI..PI),
+                rng.random_range(-0.02..0.03),
+            );
+            let space = |end: &Point2<f64>| {
+                DiscSpace::for_transit(
+                    &checker,
+                    radius,
+                    &shape,
+                    iso,
+                    config.object_clearance_m,
+                    &start,
+                    end,
+                )
+            };
+            let ends = [0, 1].map(|_| {
+                around(
+                    &iso,
+                    rng.random_range(-PI..PI),
+                    rng.random_range(-0.02..0.03),
+                )
+            });
+            let (s1, s2) = (space(&ends[0]), space(&ends[1]));
+            let (o1, o2) = (s1.object.as_ref().unwrap(), s2.object.as_ref().unwrap());
+            let a0: f64 = rng.random_range(-PI..PI);
+            let a = around(&iso, a0, rng.random_range(-0.03..0.08));
+            let b = around(
+                &iso,
+                a0 + rng.random_range(-1.5..1.5),
+                rng.random_range(-0.03..0.08),
+            );
+            if leg_context(o1, &a, &b) == leg_context(o2, &a, &b) {
+                assert_eq!(
+                    s1.segment_free(&a, &b),
+                    s2.segment_free(&a, &b),
+                    "object at {iso:?}, {a:?}-{b:?}, ends {ends:?}"
+                );
+                same += 1;
+            } else {
+                differ += usize::from(s1.segment_free(&a, &b) != s2.segment_free(&a, &b));
+            }
+        }
+        // Contexts that match, and contexts that differ where the verdicts do (973 and 49
+        // with this seed).
+        assert!(
+            same > 500 && differ > 20,
+            "{same} same contexts, {differ} verdicts differ"
         );
     }
 }
