@@ -272,7 +272,11 @@ fn cross(u: &Vector2<f64>, v: &Vector2<f64>) -> f64 {
 }
 
 /// Squared distance from `p` to the segment `a`-`b` (a point when they coincide).
-fn point_segment_distance_squared(p: &Point2<f64>, a: &Point2<f64>, b: &Point2<f64>) -> f64 {
+pub(crate) fn point_segment_distance_squared(
+    p: &Point2<f64>,
+    a: &Point2<f64>,
+    b: &Point2<f64>,
+) -> f64 {
     let ab = b - a;
     let l2 = ab.norm_squared();
     let t = if l2 > 0.0 {

@@ -583,14 +583,7 @@ impl ViaLegs {
 /// Whether the circle of [`TRANSIT_END_ZONE_M`] round `end`, grown by a millimetre, stays
 /// off the segment `a`-`b`.
 fn zone_misses(a: &Point2<f64>, b: &Point2<f64>, end: &Point2<f64>) -> bool {
-    let ab = b - a;
-    let len2 = ab.norm_squared();
-    let t = if len2 > 0.0 {
-        ((end - a).dot(&ab) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (a + ab * t - end).norm() > TRANSIT_END_ZONE_M + 1e-3
+    crate::convex::point_segment_distance_squared(end, a, b).sqrt() > TRANSIT_END_ZONE_M + 1e-3
 }
 
 /// The [`LegContext`] of the leg `a`-`b` against the object `o`; `None` for a space with
@@ -791,6 +784,33 @@ mod tests {
     use super::{DiscSpace, TransitConfig, ViaLegs, detour_within, leg_context};
     use crate::collision::MapChecker;
 
+    /// The tests' robot disc, metres.
+    const RADIUS: f64 = 0.3;
+
+    /// The shipped office map's checker, and the tests' object: a 70 x 50 cm box.
+    fn office() -> (MapChecker, SharedShape) {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/maps");
+        let map = Map::load(dir.join("office.toml")).expect("shipped map");
+        (MapChecker::new(&map), SharedShape::cuboid(0.35, 0.25))
+    }
+
+    /// A point round the box at `iso` where the disc is `gap` from its side (negative:
+    /// into it).
+    fn around(iso: &Isometry2<f64>, angle: f64, gap: f64) -> Point2<f64> {
+        let u = Vector2::new(angle.cos(), angle.sin());
+        // The box's support distance along u, plus the disc's radius.
+        let reach = 0.35 * u.x.abs() + 0.25 * u.y.abs() + RADIUS + gap;
+        iso * Point2::from(u * reach)
+    }
+
+    /// A random pose of the object on the map.
+    fn object_pose(rng: &mut exp_core::rng::DetRng) -> Isometry2<f64> {
+        Isometry2::new(
+            Vector2::new(rng.random_range(1.0..14.0), rng.random_range(1.0..14.0)),
+            rng.random_range(-PI..PI),
+        )
+    }
+
     /// The detours' first legs kept across transits from one start give every transit the
     /// detour it finds testing each leg: random object poses on a shipped map, a start and
     /// 12 ends around the object (touching it, overlapping it a little, or clear of it),
@@ -798,22 +818,11 @@ mod tests {
     /// detour may begin and end up to 40 cm from the space's own ends, whose zones decide.
     #[test]
     fn kept_first_legs_never_change_a_detour() {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/maps");
-        let map = Map::load(dir.join("office.toml")).expect("shipped map");
-        let checker = MapChecker::new(&map);
-        let shape = SharedShape::cuboid(0.35, 0.25);
-        let radius = 0.3;
+        let (checker, shape) = office();
         let config = TransitConfig::default();
         let mut rng = rng_from_seed(11);
         let mut legs = ViaLegs::default();
         let (mut detours, mut compared) = (0, 0);
-        // A point round the object at `iso`: at `gap` from its side (negative: into it).
-        let around = |iso: &Isometry2<f64>, angle: f64, gap: f64| {
-            let u = Vector2::new(angle.cos(), angle.sin());
-            // The box's support distance along u, plus the disc's radius.
-            let reach = 0.35 * u.x.abs() + 0.25 * u.y.abs() + radius + gap;
-            iso * Point2::from(u * reach)
-        };
         // Half the time the detour's end is the space's end, else an escape from it.
         let escaped = |p: Point2<f64>, rng: &mut exp_core::rng::DetRng| {
             if rng.random_bool(0.5) {
@@ -824,10 +833,7 @@ mod tests {
             }
         };
         for _ in 0..400 {
-            let iso = Isometry2::new(
-                Vector2::new(rng.random_range(1.0..14.0), rng.random_range(1.0..14.0)),
-                rng.random_range(-PI..PI),
-            );
+            let iso = object_pose(&mut rng);
             let start = around(
                 &iso,
                 rng.random_range(-PI..PI),
@@ -845,7 +851,7 @@ mod tests {
                 let to = escaped(end, &mut rng);
                 let space = DiscSpace::for_transit(
                     &checker,
-                    radius,
+                    RADIUS,
                     &shape,
                     iso,
                     config.object_clearance_m,
@@ -882,24 +888,12 @@ mod tests {
     /// decide, and ends touching it, mostly within a zone of the segment.
     #[test]
     fn a_leg_in_the_same_context_gets_the_same_verdict() {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/maps");
-        let map = Map::load(dir.join("office.toml")).expect("shipped map");
-        let checker = MapChecker::new(&map);
-        let shape = SharedShape::cuboid(0.35, 0.25);
-        let radius = 0.3;
+        let (checker, shape) = office();
         let config = TransitConfig::default();
         let mut rng = rng_from_seed(12);
-        let around = |iso: &Isometry2<f64>, angle: f64, gap: f64| {
-            let u = Vector2::new(angle.cos(), angle.sin());
-            let reach = 0.35 * u.x.abs() + 0.25 * u.y.abs() + radius + gap;
-            iso * Point2::from(u * reach)
-        };
         let (mut same, mut differ) = (0, 0);
         for _ in 0..2000 {
-            let iso = Isometry2::new(
-                Vector2::new(rng.random_range(1.0..14.0), rng.random_range(1.0..14.0)),
-                rng.random_range(-PI..PI),
-            );
+            let iso = object_pose(&mut rng);
             let start = around(
                 &iso,
                 rng.random_range(-PI..PI),
@@ -908,7 +902,7 @@ mod tests {
             let space = |end: &Point2<f64>| {
                 DiscSpace::for_transit(
                     &checker,
-                    radius,
+                    RADIUS,
                     &shape,
                     iso,
                     config.object_clearance_m,
