@@ -14,9 +14,12 @@
 //! obstacle: the Euclidean distance transform of the cells an obstacle touches, less the
 //! two half-diagonals that separate a point from its cell's centre and an obstacle from
 //! its cell's centre. A footprint whose bounding disc lies inside that bound touches no
-//! obstacle, so most placements in free space cost one lookup and no exact test. The bound
-//! is only ever used to answer "free"; a property test checks it against parry2d's
-//! distances.
+//! obstacle, so most placements in free space cost one lookup and no exact test. An
+//! elongated footprint is also held by two smaller discs ([`PlacedShape::cover`]): where
+//! furniture comes within the bounding disc but the field shows both of them clear, two
+//! more lookups settle it (in the benchmark, 6 in 10 of the placements that passed the
+//! exact tests). The bound is only ever used to answer "free"; property tests check it
+//! against parry2d's distances, and the covers against the exact tests.
 
 use exp_core::na::{Isometry2, Point2};
 use exp_core::parry2d::bounding_volume::{Aabb, BoundingVolume};
@@ -49,6 +52,9 @@ pub struct PlacedShape {
     pub box_radius: f64,
     /// The shape's parts for the closed-form tests, ready to place.
     template: Option<PartsTemplate>,
+    /// Two discs (body-frame centre, radius) that together hold the shape, each smaller
+    /// than the bounding disc: see [`PlacedShape::cover`].
+    cover: Option<[(Point2<f64>, f64); 2]>,
 }
 
 impl std::fmt::Debug for PlacedShape {
@@ -76,10 +82,23 @@ impl PlacedShape {
             .fold(radius, f64::max);
         Self {
             template: PartsTemplate::of(shape.as_ref()),
+            cover: two_disc_cover(&local, radius),
             shape,
             radius,
             box_radius,
         }
+    }
+
+    /// Two discs (centre in the body frame, radius) that together hold the shape: the two
+    /// halves of its local bounding box, cut across its longer side, each in the disc
+    /// through its corners. `None` where that disc is no smaller than the bounding one (a
+    /// disc-like shape). A rectangle of 0.9 m x 0.55 m has a bounding radius of 0.53 m and
+    /// a cover of two 0.36 m discs: where furniture comes within the first but not the
+    /// second, [`MapChecker::collides`] settles the placement by two field lookups
+    /// instead of exact tests.
+    #[must_use]
+    pub fn cover(&self) -> Option<[(Point2<f64>, f64); 2]> {
+        self.cover
     }
 
     /// The shape's parts placed at `iso` ([`ConvexParts::of`], from a template made once).
@@ -226,7 +245,7 @@ impl MapChecker {
                 return true;
             }
         }
-        if self.field.lower_bound(t.x, t.y) > r + FIELD_MARGIN_M {
+        if self.field.lower_bound(t.x, t.y) > r + FIELD_MARGIN_M || self.cover_clear(placed, iso) {
             return false;
         }
         // The shape's placed parts, made at the first obstacle near enough to test.
@@ -237,6 +256,19 @@ impl MapChecker {
                 (Some(p), Some(q)) => p.touches(q),
                 _ => shapes_intersect(iso, placed.shape.as_ref(), &o.iso, o.shape.as_ref()),
             }
+        })
+    }
+
+    /// Whether the clearance field shows both discs of the shape's cover
+    /// ([`PlacedShape::cover`]) at `iso` clear of every obstacle: then the shape is (the
+    /// bounds are not tested here). False says nothing; always false without a cover.
+    #[must_use]
+    pub fn cover_clear(&self, placed: &PlacedShape, iso: &Isometry2<f64>) -> bool {
+        placed.cover.is_some_and(|discs| {
+            discs.iter().all(|(centre, radius)| {
+                let c = iso * centre;
+                self.field.lower_bound(c.x, c.y) > radius + FIELD_MARGIN_M
+            })
         })
     }
 
@@ -379,6 +411,34 @@ impl MapChecker {
             None => shapes_intersect(&id, &capsule as &dyn Shape, &o.iso, o.shape.as_ref()),
         })
     }
+}
+
+/// [`PlacedShape::cover`] of a shape whose local bounding box is `local` and bounding
+/// radius `radius`.
+fn two_disc_cover(local: &Aabb, radius: f64) -> Option<[(Point2<f64>, f64); 2]> {
+    let (lo, hi) = (local.mins, local.maxs);
+    let (w, h) = (hi.x - lo.x, hi.y - lo.y);
+    if !(w.is_finite() && h.is_finite()) {
+        return None;
+    }
+    let mid = exp_core::na::center(&lo, &hi);
+    // The halves' centres, and the half-diagonal of a half.
+    let (a, b, r) = if w >= h {
+        let q = w / 4.0;
+        (
+            Point2::new(mid.x - q, mid.y),
+            Point2::new(mid.x + q, mid.y),
+            (w / 4.0).hypot(h / 2.0),
+        )
+    } else {
+        let q = h / 4.0;
+        (
+            Point2::new(mid.x, mid.y - q),
+            Point2::new(mid.x, mid.y + q),
+            (w / 2.0).hypot(h / 4.0),
+        )
+    };
+    (r < radius).then_some([(a, r), (b, r)])
 }
 
 /// Lower bounds on the distance to the nearest obstacle over a grid (see the

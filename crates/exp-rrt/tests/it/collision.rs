@@ -51,6 +51,102 @@ proptest! {
     }
 }
 
+/// The benchmark's elongated footprints (the tray cart's, the shopping cart's tapered
+/// basket, each also grown as the padded planners grow them) and this file's square and
+/// compound (its disc has no cover).
+fn covered_footprints() -> Vec<Footprint> {
+    let tray = Footprint::rectangle(0.9, 0.55).unwrap();
+    let basket = Footprint {
+        parts: vec![exp_core::ConvexPart::Polygon {
+            points: vec![[-0.5, -0.28], [0.5, -0.24], [0.5, 0.24], [-0.5, 0.28]],
+        }],
+    };
+    let [square, _disc, compound]: [Footprint; 3] = footprints().try_into().unwrap();
+    vec![
+        tray.inflated(0.15),
+        basket.inflated(0.03),
+        tray,
+        basket,
+        square,
+        compound,
+    ]
+}
+
+/// The two discs of a cover hold every point of the shape, and each is smaller than the
+/// bounding disc; a disc-like shape has none.
+#[test]
+fn a_cover_holds_its_shape() {
+    use exp_core::na::Point2;
+    let mut rng = exp_core::rng::rng_from_seed(3);
+    for fp in covered_footprints() {
+        let placed = PlacedShape::new(&fp);
+        let cover = placed
+            .cover()
+            .unwrap_or_else(|| panic!("no cover for {fp:?}"));
+        for (_, r) in cover {
+            assert!(r < placed.radius, "{r} against {}", placed.radius);
+        }
+        let local = placed.shape.compute_local_aabb();
+        let mut inside = 0;
+        for _ in 0..20_000 {
+            let p = Point2::new(
+                rng.random_range(local.mins.x..=local.maxs.x),
+                rng.random_range(local.mins.y..=local.maxs.y),
+            );
+            if !placed.shape.contains_local_point(&p) {
+                continue;
+            }
+            inside += 1;
+            assert!(
+                cover.iter().any(|(c, r)| (p - c).norm() <= *r),
+                "{p:?} of {fp:?} lies outside {cover:?}"
+            );
+        }
+        assert!(inside > 5_000, "{inside}");
+    }
+    // The tray cart's: the halves of 0.9 m x 0.55 m.
+    let tray = PlacedShape::new(&Footprint::rectangle(0.9, 0.55).unwrap());
+    let [(a, ra), (b, rb)] = tray.cover().unwrap();
+    assert!((a.x + 0.225).abs() < 1e-12 && (b.x - 0.225).abs() < 1e-12 && a.y == 0.0);
+    assert!((ra - 0.225_f64.hypot(0.275)).abs() < 1e-12 && ra == rb);
+    assert!(
+        PlacedShape::new(&Footprint::circle(0.25).unwrap())
+            .cover()
+            .is_none()
+    );
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// Where the field shows a cover clear, the exact test finds nothing: the placements
+    /// it settles (furniture within the bounding disc) are free. Poses stay 1 m inside
+    /// the bounds, which the cover does not test.
+    #[test]
+    fn a_clear_cover_means_a_free_placement(
+        map_index in 0usize..6,
+        foot in 0usize..6,
+        poses in proptest::collection::vec((1.0..14.0f64, 1.0..14.0f64, exp_core::strategies::angle()), 400),
+    ) {
+        let maps = shipped_maps();
+        let map = &maps[map_index % maps.len()];
+        let fp = &covered_footprints()[foot];
+        let checker = MapChecker::new(map);
+        let placed = PlacedShape::new(fp);
+        let mut settled = 0;
+        for (x, y, t) in poses {
+            let pose = Se2::<Global, Object>::new_unchecked(x, y, t);
+            if !checker.cover_clear(&placed, pose.isometry()) {
+                continue;
+            }
+            prop_assert!(!map.collides(fp, &pose), "{:?} in {}", pose, map.name);
+            settled += usize::from(checker.clearance_lower_bound(x, y) <= placed.radius);
+        }
+        // Somewhere on the way the cover settles what the bounding disc does not.
+        prop_assert!(settled > 0, "{}", map.name);
+    }
+}
+
 #[test]
 fn a_segment_hits_what_its_discs_hit() {
     use exp_core::na::Point2;
