@@ -374,7 +374,9 @@ pub struct PlanStats {
     /// outcome points, or a run of 8 placements of a swept footprint), none of whose
     /// placements is then tested on its own.
     pub bulk_clears: u64,
-    /// Candidates rejected because no robot transit to them was found.
+    /// Candidates rejected because no robot transit to them was found: after their push
+    /// check passed, or before it where the search already knows the transit fails (the
+    /// same push start from the same node).
     pub transit_rejections: u64,
     /// Transit RRT searches run (a transit whose straight segment is free needs none).
     pub transit_searches: u64,
@@ -1035,15 +1037,29 @@ impl ExpRrtPlanner {
 
     /// [`ExpRrtPlanner::plan`], also returning the search tree and the statistics when no
     /// plan is found.
-    // One linear story: validate, search, assemble the steps; splitting it would only move
-    // the shared locals into a struct.
-    #[allow(clippy::too_many_lines)]
     pub fn plan_detailed(
         &self,
         object_start: Se2<Global, Object>,
         robot_start: Option<Se2<Global, Robot>>,
         goal: Se2<Global, Object>,
         rng: &mut DetRng,
+    ) -> PlanReport {
+        self.plan_searching(object_start, robot_start, goal, rng, true)
+    }
+
+    /// [`ExpRrtPlanner::plan_detailed`]; with `transit_precheck` false, every candidate's
+    /// push is checked before a transit known to fail rejects it (the tests compare the
+    /// two).
+    // One linear story: validate, search, assemble the steps; splitting it would only move
+    // the shared locals into a struct.
+    #[allow(clippy::too_many_lines)]
+    fn plan_searching(
+        &self,
+        object_start: Se2<Global, Object>,
+        robot_start: Option<Se2<Global, Robot>>,
+        goal: Se2<Global, Object>,
+        rng: &mut DetRng,
+        transit_precheck: bool,
     ) -> PlanReport {
         let started = Instant::now();
         let empty_tree = || SearchTree {
@@ -1097,6 +1113,7 @@ impl ExpRrtPlanner {
             sims: vec![0.0; self.primitives.len()],
             goal: goal_region,
             transit_cache: Vec::new(),
+            transit_precheck,
             via_legs: ViaLegs::default(),
             counters: Counters::default(),
             start_depth,
@@ -1685,6 +1702,9 @@ struct PushExtender<'p> {
     goal: PoseGoal,
     /// Recent transits: (node index, push start position) and what was found.
     transit_cache: Vec<TransitKey>,
+    /// Whether a transit the cache knows to fail rejects a candidate before its push is
+    /// checked (the same rejection, sooner).
+    transit_precheck: bool,
     /// The detours' first legs from the push tree's recent nodes ([`ViaLegs`]).
     via_legs: ViaLegs,
     counters: Counters,
@@ -1758,22 +1778,33 @@ impl PushExtender<'_> {
         self.tried[base + i / 64] |= 1 << (i % 64);
         self.untried -= 1;
         let g_s: Se2<Global, Stationary> = from.state.retag();
+        let prim = &planner.primitives[i];
+        let robot_first = g_s * prim.robot_path[0];
+        // Experiences pushing from the same side share their first robot pose, so the same
+        // transit is asked for again and again from one node.
+        let key = (from.id.index(), robot_first.position());
+        let transit_needed = robot_before.is_some() && planner.config.transits;
+        let cached = self
+            .transit_cache
+            .iter()
+            .position(|(k, _)| k.0 == key.0 && (k.1 - key.1).norm_squared() < 1e-18)
+            .filter(|_| transit_needed);
+        // A transit known to fail rejects the candidate before its push is checked: the
+        // same rejection the check and then the cache would give, and the push check,
+        // which places everything when it passes, is the dearer of the two. Nothing
+        // between here and the cache's use below changes the cache.
+        if self.transit_precheck && cached.is_some_and(|k| self.transit_cache[k].1.is_none()) {
+            self.counters.transit_cache_hits += 1;
+            self.counters.transit_rejections += 1;
+            return None;
+        }
         let depth = self.start_depth.filter(|_| from.incoming.is_none());
         if !planner.push_free(i, &g_s, depth, &mut self.counters) {
             return None;
         }
-        let prim = &planner.primitives[i];
-        let robot_first = g_s * prim.robot_path[0];
         let transit = match robot_before {
             Some(from_robot) if planner.config.transits => {
-                // Experiences pushing from the same side share their first robot pose, so
-                // the same transit is asked for again and again from one node.
-                let key = (from.id.index(), robot_first.position());
-                let cached = self
-                    .transit_cache
-                    .iter()
-                    .find(|(k, _)| k.0 == key.0 && (k.1 - key.1).norm_squared() < 1e-18)
-                    .map(|(_, t)| t.clone());
+                let cached = cached.map(|k| self.transit_cache[k].1.clone());
                 let found = if let Some(t) = cached {
                     self.counters.transit_cache_hits += 1;
                     t
@@ -1976,6 +2007,77 @@ mod tests {
             }
         }
         PushVerdict::Free
+    }
+
+    /// Rejecting a candidate whose transit the transit cache knows to fail before its
+    /// push is checked changes no search: the benchmark's planner on three shipped maps,
+    /// from a robot start behind the object, grows the same tree and plans the same steps
+    /// and transits with the pre-check and without, drawing the same random numbers; and
+    /// the pre-check does reject candidates, so that fewer placements are tested.
+    #[test]
+    fn rejecting_known_failed_transits_first_changes_no_search() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/maps");
+        let library = kinematic_library(&KinematicSpec::default());
+        let config = ExpRrtConfig {
+            sigma: exp_core::SigmaParams { kappa: 6.0 },
+            variance_filter: None,
+            outcome_floor_std: [0.05, 0.05, 5f64.to_radians()],
+            push_robot_clearance_m: 0.02,
+            sigma_surface: true,
+            max_nodes: 1500,
+            ..ExpRrtConfig::default()
+        };
+        let behind = library.object_footprint.bounding_radius()
+            + library.robot_footprint.bounding_radius()
+            + 0.05;
+        let (mut planned, mut shape_checks, mut prechecked) = (0, [0u64; 2], 0);
+        for name in ["office", "maze", "warehouse"] {
+            let map = Map::load(dir.join(format!("{name}.toml"))).expect("shipped map");
+            let planner = ExpRrtPlanner::new(&library, &map, config).expect("planner");
+            let spec = crate::problems::ProblemSpec {
+                count: 6,
+                seed: 11,
+                ..crate::problems::ProblemSpec::default()
+            };
+            for (k, p) in crate::problems::draw_problems(&map, &library.object_footprint, &spec)
+                .iter()
+                .enumerate()
+            {
+                let robot = p.start * Se2::<Object, Robot>::new_unchecked(-behind, 0.0, 0.0);
+                let robot = planner
+                    .check_robot_pose(&robot, &p.start)
+                    .is_ok()
+                    .then_some(robot);
+                let [with, without] = [true, false].map(|precheck| {
+                    let mut rng = rng_from_seed(k as u64);
+                    let report = planner.plan_searching(p.start, robot, p.goal, &mut rng, precheck);
+                    (report, rng.random::<u64>())
+                });
+                let ((a, rng_a), (b, rng_b)) = (with, without);
+                assert!(
+                    a.tree == b.tree,
+                    "{name} problem {k}: trees of {} and {} nodes",
+                    a.tree.states.len(),
+                    b.tree.states.len()
+                );
+                assert_eq!(rng_a, rng_b, "{name} problem {k}");
+                match (&a.result, &b.result) {
+                    (Ok(x), Ok(y)) => {
+                        assert_eq!(x.steps, y.steps, "{name} problem {k}");
+                        planned += 1;
+                    }
+                    (x, y) => assert_eq!(x.is_ok(), y.is_ok(), "{name} problem {k}"),
+                }
+                shape_checks[0] += a.stats.shape_checks;
+                shape_checks[1] += b.stats.shape_checks;
+                prechecked += a.stats.transit_rejections - b.stats.transit_rejections;
+            }
+        }
+        assert!(planned >= 6, "{planned} plans");
+        assert!(
+            prechecked > 0 && shape_checks[0] < shape_checks[1],
+            "{prechecked} {shape_checks:?}"
+        );
     }
 
     /// Clearing a push's outcome points or a run of its swept placements by one
