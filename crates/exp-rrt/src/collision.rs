@@ -54,8 +54,11 @@ pub struct PlacedShape {
     template: Option<PartsTemplate>,
     /// Two discs (body-frame centre, radius) that together hold the shape, each smaller
     /// than the bounding disc: see [`PlacedShape::cover`].
-    cover: Option<[(Point2<f64>, f64); 2]>,
+    cover: Option<Cover>,
 }
+
+/// Two discs, each a body-frame centre and a radius: [`PlacedShape::cover`].
+pub type Cover = [(Point2<f64>, f64); 2];
 
 impl std::fmt::Debug for PlacedShape {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -97,7 +100,7 @@ impl PlacedShape {
     /// second, [`MapChecker::collides`] settles the placement by two field lookups
     /// instead of exact tests.
     #[must_use]
-    pub fn cover(&self) -> Option<[(Point2<f64>, f64); 2]> {
+    pub fn cover(&self) -> Option<Cover> {
         self.cover
     }
 
@@ -260,8 +263,9 @@ impl MapChecker {
     }
 
     /// Whether the clearance field shows both discs of the shape's cover
-    /// ([`PlacedShape::cover`]) at `iso` clear of every obstacle: then the shape is (the
-    /// bounds are not tested here). False says nothing; always false without a cover.
+    /// ([`PlacedShape::cover`]) at `iso` clear of every obstacle: then the shape is clear
+    /// of them too (the bounds are not tested here). False says nothing; always false
+    /// without a cover.
     #[must_use]
     pub fn cover_clear(&self, placed: &PlacedShape, iso: &Isometry2<f64>) -> bool {
         placed.cover.is_some_and(|discs| {
@@ -415,7 +419,7 @@ impl MapChecker {
 
 /// [`PlacedShape::cover`] of a shape whose local bounding box is `local` and bounding
 /// radius `radius`.
-fn two_disc_cover(local: &Aabb, radius: f64) -> Option<[(Point2<f64>, f64); 2]> {
+fn two_disc_cover(local: &Aabb, radius: f64) -> Option<Cover> {
     let (lo, hi) = (local.mins, local.maxs);
     let (w, h) = (hi.x - lo.x, hi.y - lo.y);
     if !(w.is_finite() && h.is_finite()) {
@@ -428,14 +432,14 @@ fn two_disc_cover(local: &Aabb, radius: f64) -> Option<[(Point2<f64>, f64); 2]> 
         (
             Point2::new(mid.x - q, mid.y),
             Point2::new(mid.x + q, mid.y),
-            (w / 4.0).hypot(h / 2.0),
+            q.hypot(h / 2.0),
         )
     } else {
         let q = h / 4.0;
         (
             Point2::new(mid.x, mid.y - q),
             Point2::new(mid.x, mid.y + q),
-            (w / 2.0).hypot(h / 4.0),
+            (w / 2.0).hypot(q),
         )
     };
     (r < radius).then_some([(a, r), (b, r)])

@@ -1784,11 +1784,13 @@ impl PushExtender<'_> {
         // transit is asked for again and again from one node.
         let key = (from.id.index(), robot_first.position());
         let transit_needed = robot_before.is_some() && planner.config.transits;
-        let cached = self
-            .transit_cache
-            .iter()
-            .position(|(k, _)| k.0 == key.0 && (k.1 - key.1).norm_squared() < 1e-18)
-            .filter(|_| transit_needed);
+        let cached = transit_needed
+            .then(|| {
+                self.transit_cache
+                    .iter()
+                    .position(|(k, _)| k.0 == key.0 && (k.1 - key.1).norm_squared() < 1e-18)
+            })
+            .flatten();
         // A transit known to fail rejects the candidate before its push is checked: the
         // same rejection the check and then the cache would give, and the push check,
         // which places everything when it passes, is the dearer of the two. Nothing
@@ -2013,7 +2015,9 @@ mod tests {
     /// push is checked changes no search: the benchmark's planner on three shipped maps,
     /// from a robot start behind the object, grows the same tree and plans the same steps
     /// and transits with the pre-check and without, drawing the same random numbers; and
-    /// the pre-check does reject candidates, so that fewer placements are tested.
+    /// the pre-check does reject candidates, so that fewer placements are tested. (The
+    /// rejections counted are those whose push check would have failed: the others are
+    /// transit rejections both ways.)
     #[test]
     fn rejecting_known_failed_transits_first_changes_no_search() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/maps");
@@ -2030,7 +2034,7 @@ mod tests {
         let behind = library.object_footprint.bounding_radius()
             + library.robot_footprint.bounding_radius()
             + 0.05;
-        let (mut planned, mut shape_checks, mut prechecked) = (0, [0u64; 2], 0);
+        let (mut planned, mut shape_checks, mut spared) = (0, [0u64; 2], 0);
         for name in ["office", "maze", "warehouse"] {
             let map = Map::load(dir.join(format!("{name}.toml"))).expect("shipped map");
             let planner = ExpRrtPlanner::new(&library, &map, config).expect("planner");
@@ -2070,13 +2074,13 @@ mod tests {
                 }
                 shape_checks[0] += a.stats.shape_checks;
                 shape_checks[1] += b.stats.shape_checks;
-                prechecked += a.stats.transit_rejections - b.stats.transit_rejections;
+                spared += a.stats.transit_rejections - b.stats.transit_rejections;
             }
         }
         assert!(planned >= 6, "{planned} plans");
         assert!(
-            prechecked > 0 && shape_checks[0] < shape_checks[1],
-            "{prechecked} {shape_checks:?}"
+            spared > 0 && shape_checks[0] < shape_checks[1],
+            "{spared} {shape_checks:?}"
         );
     }
 

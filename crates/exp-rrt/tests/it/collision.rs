@@ -120,7 +120,8 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(24))]
 
     /// Where the field shows a cover clear, the exact test finds nothing: the placements
-    /// it settles (furniture within the bounding disc) are free. Poses stay 1 m inside
+    /// it settles (furniture within the bounding disc) are free; and the checker, which
+    /// asks the cover, answers what the map answers everywhere. Poses stay 1 m inside
     /// the bounds, which the cover does not test.
     #[test]
     fn a_clear_cover_means_a_free_placement(
@@ -136,6 +137,7 @@ proptest! {
         let mut settled = 0;
         for (x, y, t) in poses {
             let pose = Se2::<Global, Object>::new_unchecked(x, y, t);
+            prop_assert_eq!(checker.collides(&placed, pose.isometry()), map.collides(fp, &pose));
             if !checker.cover_clear(&placed, pose.isometry()) {
                 continue;
             }
