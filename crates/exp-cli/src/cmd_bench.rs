@@ -30,7 +30,10 @@ enum BenchCommand {
     Eval(EvalArgs),
     /// Compare two `bench eval` runs trial by trial: both sides' figures over the trials
     /// they share, and the runs won, lost and changed (the runs must share the seed, so
-    /// that each trial is the same problem in the same world).
+    /// that each trial is the same problem in the same world); over the runs that did not
+    /// change, each plan's time against the same plan's in the base (its p10, median and
+    /// p90: how much faster a build that plans the same is, best measured with the two
+    /// runs made side by side).
     ///
     /// Example: `exp bench compare before/ after/`, or two configurations of one run:
     /// `exp bench compare out/ out/ --base-variant full --variant no-escape`

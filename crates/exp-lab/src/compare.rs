@@ -6,6 +6,11 @@
 //! much moved: on 240 pairs, nearby configurations move success by a few runs either way
 //! while outcomes turn both ways underneath. [`compare`] pairs the trials and counts the
 //! runs won, lost and changed, and the runs with contacts gained and gone.
+//!
+//! Where a change is meant to leave every run as it was and only be faster, the runs that
+//! did not change make the same plans in the same order, and their times pair up plan by
+//! plan ([`PlanTimeRatio`]). On a shared machine the ratio's median, measured with both
+//! builds run at the same time, is steadier than the two runs' medians measured apart.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -14,7 +19,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::eval::{Summary, TrialResult, Variant, summarize};
+use crate::eval::{Summary, TrialResult, Variant, quantile, summarize};
 
 /// A trial's key: object, map, trial index.
 #[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -72,6 +77,51 @@ pub struct Comparison {
     pub collided: Vec<TrialKey>,
     /// Trials with contacts in the base and none in the new run.
     pub collision_free: Vec<TrialKey>,
+    /// The new run's plan times over the base's, plan by plan, over the runs that did not
+    /// change (`None` when they made no plan with a time on both sides).
+    pub plan_time_ratio: Option<PlanTimeRatio>,
+}
+
+/// Each plan's time in the new run over the same plan's in the base, over the runs that
+/// did not change (the same plans, in the same order): quantiles interpolated as the
+/// summaries' are. Plans timed at 0 or not finite on either side are left out.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PlanTimeRatio {
+    /// Plans paired.
+    pub plans: usize,
+    /// The unchanged runs they come from.
+    pub runs: usize,
+    /// 10th percentile of the ratios.
+    pub p10: f64,
+    /// Median ratio.
+    pub p50: f64,
+    /// 90th percentile of the ratios.
+    pub p90: f64,
+}
+
+impl PlanTimeRatio {
+    /// The ratios over the pairs of runs `pairs` (base, new), which made the same plans.
+    fn of<'a>(pairs: impl Iterator<Item = (&'a TrialResult, &'a TrialResult)>) -> Option<Self> {
+        let mut runs = 0;
+        let mut ratios = Vec::new();
+        for (b, n) in pairs {
+            runs += 1;
+            ratios.extend(
+                b.plan_times_ms
+                    .iter()
+                    .zip(&n.plan_times_ms)
+                    .filter(|(b, n)| **b > 0.0 && b.is_finite() && n.is_finite())
+                    .map(|(b, n)| n / b),
+            );
+        }
+        (!ratios.is_empty()).then(|| Self {
+            plans: ratios.len(),
+            runs,
+            p10: quantile(ratios.clone(), 0.1),
+            p50: quantile(ratios.clone(), 0.5),
+            p90: quantile(ratios, 0.9),
+        })
+    }
 }
 
 /// The trials of `variant` in `runs` by key.
@@ -173,6 +223,12 @@ pub fn compare(
         changed: keys(&differs),
         collided: keys(&|rb, rn| rn.collisions > 0 && rb.collisions == 0),
         collision_free: keys(&|rb, rn| rb.collisions > 0 && rn.collisions == 0),
+        plan_time_ratio: PlanTimeRatio::of(
+            pairs
+                .iter()
+                .filter(|(_, rb, rn)| !differs(rb, rn))
+                .map(|(_, rb, rn)| (*rb, *rn)),
+        ),
     })
 }
 
@@ -272,6 +328,14 @@ pub fn markdown(c: &Comparison) -> String {
         c.collided.len(),
         c.collision_free.len()
     );
+    if let Some(r) = &c.plan_time_ratio {
+        let _ = writeln!(
+            s,
+            "plan by plan ({} plans of the {} runs that did not change): new time / base time \
+             p10 {:.3}, median {:.3}, p90 {:.3}",
+            r.plans, r.runs, r.p10, r.p50, r.p90
+        );
+    }
     for (title, keys) in [
         ("won", &c.won),
         ("lost", &c.lost),
@@ -355,6 +419,40 @@ mod tests {
         assert!(c.won.is_empty() && c.lost.is_empty() && c.changed.is_empty());
         assert!(c.collided.is_empty() && c.collision_free.is_empty());
         assert_eq!(c.base, c.new);
+        let r = c.plan_time_ratio.unwrap();
+        assert_eq!((r.plans, r.runs), (2 * a.len(), a.len()));
+        assert_eq!((r.p10, r.p50, r.p90), (1.0, 1.0, 1.0));
+    }
+
+    /// The plan-by-plan ratio pairs the plans of the runs that did not change, and only
+    /// those: a build twice as fast on the even-numbered runs' plans (56 of the 110 left)
+    /// and as fast on the rest has a median of 0.5, and a changed run's plans, however
+    /// slow, count for nothing.
+    #[test]
+    fn plan_times_pair_up_over_the_runs_that_did_not_change() {
+        let (a, _) = runs(4);
+        let mut b = a.clone();
+        for (i, r) in b.iter_mut().enumerate() {
+            if i % 2 == 0 {
+                r.plan_times_ms = r.plan_times_ms.iter().map(|t| t / 2.0).collect();
+            }
+        }
+        // One run changed (a re-plan more), with plans a thousand times slower.
+        b[1].replans += 1;
+        b[1].plan_times_ms = vec![1e4, 2e4];
+        let c = compare(&a, Variant::Full, &b, Variant::Full).unwrap();
+        assert_eq!(c.changed.len(), 1);
+        let r = c.plan_time_ratio.unwrap();
+        assert_eq!((r.plans, r.runs), (2 * (a.len() - 1), a.len() - 1));
+        assert_eq!((r.p10, r.p50, r.p90), (0.5, 0.5, 1.0));
+        assert!(markdown(&c).contains("plan by plan (110 plans of the 55 runs"));
+        // A run whose plans carry no time on the base side pairs no plan.
+        let mut z = a.clone();
+        for r in &mut z {
+            r.plan_times_ms = vec![0.0, 0.0];
+        }
+        let c = compare(&z, Variant::Full, &a, Variant::Full).unwrap();
+        assert!(c.plan_time_ratio.is_none());
     }
 
     #[test]

@@ -451,7 +451,9 @@ pub struct Summary {
     pub failures: BTreeMap<String, usize>,
 }
 
-fn quantile(mut v: Vec<f64>, q: f64) -> f64 {
+/// The `q` quantile of the finite values of `v`, interpolated between ranks (NaN when
+/// none is finite).
+pub(crate) fn quantile(mut v: Vec<f64>, q: f64) -> f64 {
     v.retain(|x| x.is_finite());
     if v.is_empty() {
         return f64::NAN;

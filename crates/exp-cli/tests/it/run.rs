@@ -454,6 +454,14 @@ fn bench_compare_pairs_the_trials(out_dir: &std::path::Path, v: &serde_json::Val
     for key in ["won", "lost", "changed", "only_in_base", "only_in_new"] {
         assert_eq!(same[key], serde_json::json!([]), "{key}: {same}");
     }
+    // Against itself, every plan takes as long as itself.
+    let ratio = &same["plan_time_ratio"];
+    assert_eq!(
+        (&ratio["p10"], &ratio["p50"], &ratio["p90"]),
+        (&1.0.into(), &1.0.into(), &1.0.into()),
+        "{same}"
+    );
+    assert_eq!(ratio["runs"], 2, "{same}");
     let two = compare(&["--base-variant", "full", "--variant", "no-sigma"]);
     assert_eq!(two["paired"], 2, "{two}");
     let rate = |variant: &str| {
