@@ -803,6 +803,17 @@ mod tests {
         iso * Point2::from(u * reach)
     }
 
+    /// A point beside the object at `iso`, at a random angle and a random gap from
+    /// -2 cm (the disc cutting into it) up to `max_gap` (drawn in that order).
+    fn touching(
+        iso: &Isometry2<f64>,
+        max_gap: f64,
+        rng: &mut exp_core::rng::DetRng,
+    ) -> Point2<f64> {
+        let angle = rng.random_range(-PI..PI);
+        around(iso, angle, rng.random_range(-0.02..max_gap))
+    }
+
     /// A random pose of the object on the map.
     fn object_pose(rng: &mut exp_core::rng::DetRng) -> Isometry2<f64> {
         Isometry2::new(
@@ -834,20 +845,12 @@ mod tests {
         };
         for _ in 0..400 {
             let iso = object_pose(&mut rng);
-            let start = around(
-                &iso,
-                rng.random_range(-PI..PI),
-                rng.random_range(-0.02..0.1),
-            );
+            let start = touching(&iso, 0.1, &mut rng);
             let from = escaped(start, &mut rng);
             for _ in 0..12 {
                 // Mostly touching, as push starts are; sometimes clear of the object.
                 let gap = if rng.random_bool(0.8) { 0.03 } else { 0.4 };
-                let end = around(
-                    &iso,
-                    rng.random_range(-PI..PI),
-                    rng.random_range(-0.02..gap),
-                );
+                let end = touching(&iso, gap, &mut rng);
                 let to = escaped(end, &mut rng);
                 let space = DiscSpace::for_transit(
                     &checker,
@@ -894,11 +897,7 @@ mod tests {
         let (mut same, mut differ) = (0, 0);
         for _ in 0..2000 {
             let iso = object_pose(&mut rng);
-            let start = around(
-                &iso,
-                rng.random_range(-PI..PI),
-                rng.random_range(-0.02..0.03),
-            );
+            let start = touching(&iso, 0.03, &mut rng);
             let space = |end: &Point2<f64>| {
                 DiscSpace::for_transit(
                     &checker,
@@ -910,13 +909,7 @@ mod tests {
                     end,
                 )
             };
-            let ends = [0, 1].map(|_| {
-                around(
-                    &iso,
-                    rng.random_range(-PI..PI),
-                    rng.random_range(-0.02..0.03),
-                )
-            });
+            let ends = [0, 1].map(|_| touching(&iso, 0.03, &mut rng));
             let (s1, s2) = (space(&ends[0]), space(&ends[1]));
             let (o1, o2) = (s1.object.as_ref().unwrap(), s2.object.as_ref().unwrap());
             let a0: f64 = rng.random_range(-PI..PI);
