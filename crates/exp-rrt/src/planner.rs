@@ -47,8 +47,7 @@ use exp_core::na::{Isometry2, Matrix3, Point2, SymmetricEigen, Vector2};
 use exp_core::parry2d::bounding_volume::Aabb;
 use exp_core::rng::DetRng;
 use exp_core::{
-    Global, Library, Map, Object, PoseGaussian, Robot, Se2, SigmaParams, Stationary,
-    similarity_raw, unit_pose,
+    Global, Library, Map, Object, PoseGaussian, Robot, Se2, SigmaParams, Stationary, unit_pose,
 };
 use rand::RngExt as _;
 use rand_distr::StandardNormal;
@@ -449,6 +448,54 @@ struct Primitive {
     robot_chunks: Vec<RunDisc>,
 }
 
+/// Poses in the [`unit_pose`] form `[x, y, cos, sin]`, one array per component, so that
+/// [`UnitMeans::score`]'s loop runs over contiguous arrays the compiler can score two (or
+/// more) poses at a time in.
+#[derive(Debug, Clone, Default)]
+struct UnitMeans {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    c: Vec<f64>,
+    s: Vec<f64>,
+}
+
+impl UnitMeans {
+    fn new(poses: impl Iterator<Item = [f64; 4]>) -> Self {
+        let mut m = Self::default();
+        for [x, y, c, s] in poses {
+            m.x.push(x);
+            m.y.push(y);
+            m.c.push(c);
+            m.s.push(s);
+        }
+        m
+    }
+
+    /// Eq. 3's similarity of each pose composed onto `node` (both in the unit-pose form)
+    /// to `target`, into `sims`: [`exp_core::similarity_raw`]`(node * pose, target, d_max)` bit for
+    /// bit for finite poses, with the same operations in the same order. Its branches
+    /// (the zero distance) are a select here, which lets the loop be vectorised.
+    fn score(&self, sims: &mut [f64], node: [f64; 4], target: [f64; 4], d_max: f64) {
+        let n = sims.len().min(self.x.len());
+        let (xs, ys, cs, ss) = (&self.x[..n], &self.y[..n], &self.c[..n], &self.s[..n]);
+        let [ox, oy, c, s] = node;
+        let [tx, ty, tc, ts] = target;
+        for i in 0..n {
+            let (mx, my, mc, ms) = (xs[i], ys[i], cs[i], ss[i]);
+            let (px, py) = (ox + c * mx - s * my, oy + s * mx + c * my);
+            let (pc, ps) = (c * mc - s * ms, s * mc + c * ms);
+            let (dx, dy) = (px - tx, py - ty);
+            let dist = (dx * dx + dy * dy).sqrt();
+            let cos = (pc * tc + ps * ts).clamp(-1.0, 1.0);
+            // At zero distance d_max / 0 is infinite, and its product with the cosine the
+            // signed infinity `similarity_raw` gives, or NaN for a zero cosine, where it
+            // gives 0.
+            let v = d_max / dist * cos;
+            sims[i] = if dist > 0.0 || !v.is_nan() { v } else { 0.0 };
+        }
+    }
+}
+
 /// The disc holding the origins of a run of swept placements: centre (stationary frame)
 /// and radius.
 type RunDisc = (Point2<f64>, f64);
@@ -548,6 +595,9 @@ pub struct ExpRrtPlanner {
     /// along pushes.
     robot_pushing: PlacedShape,
     primitives: Vec<Primitive>,
+    /// The primitives' means in the [`unit_pose`] form, in their order: the extender
+    /// scores all of them against every sample ([`UnitMeans::score`]).
+    unit_means: UnitMeans,
     filtered_out: Vec<u32>,
     /// The farthest any usable experience moves the object's mean, metres.
     reach_m: f64,
@@ -606,6 +656,7 @@ impl ExpRrtPlanner {
                 .fold(0.0, f64::max),
             origin_radius,
             guide_cache: Mutex::new(Vec::new()),
+            unit_means: UnitMeans::new(primitives.iter().map(|p| unit_pose(&p.mean))),
             primitives,
             filtered_out,
             config,
@@ -1869,19 +1920,12 @@ impl Extender<Se2<Global, Object>> for PushExtender<'_> {
         if self.tried.len() < base + self.words {
             self.tried.resize(base + self.words, 0);
         }
-        let target = unit_pose(toward);
-        let [ox, oy, c, s] = unit_pose(from.state);
-        for (sim, p) in self.sims.iter_mut().zip(&planner.primitives) {
-            // The node composed with the experience's mean, in the unit-pose form.
-            let [mx, my, mc, ms] = unit_pose(&p.mean);
-            let projected = [
-                ox + c * mx - s * my,
-                oy + s * mx + c * my,
-                c * mc - s * ms,
-                s * mc + c * ms,
-            ];
-            *sim = similarity_raw(projected, target, planner.d_max);
-        }
+        planner.unit_means.score(
+            &mut self.sims,
+            unit_pose(from.state),
+            unit_pose(toward),
+            planner.d_max,
+        );
         let robot_before = from.incoming.map(|e| e.robot_end).or(self.robot_start);
         // The most similar untried candidate (ties to the lower index): one scan finds the
         // first, which usually passes.
@@ -1972,6 +2016,58 @@ mod tests {
 
     use super::*;
     use crate::synthetic::{KinematicSpec, kinematic_library};
+
+    /// [`UnitMeans::score`] gives [`exp_core::similarity_raw`]'s value bit for bit: for
+    /// random means and targets, and for targets a mean lands the node on exactly (zero
+    /// distance, where the similarity is `+inf`, `-inf` facing back, or 0 facing across).
+    #[test]
+    fn scoring_all_means_at_once_gives_the_similarities_bit_for_bit() {
+        let compose = |[ox, oy, c, s]: [f64; 4], [mx, my, mc, ms]: [f64; 4]| {
+            [
+                ox + c * mx - s * my,
+                oy + s * mx + c * my,
+                c * mc - s * ms,
+                s * mc + c * ms,
+            ]
+        };
+        let mut rng = rng_from_seed(31);
+        let mut pose = || {
+            unit_pose(&Se2::<Global, Object>::new_unchecked(
+                rng.random_range(-2.0..2.0),
+                rng.random_range(-2.0..2.0),
+                rng.random_range(-4.0..4.0),
+            ))
+        };
+        // Finite, infinite and zero similarities compared.
+        let mut compared = [0usize; 3];
+        for _ in 0..2_000 {
+            let node = pose();
+            let means: Vec<[f64; 4]> = (0..8).map(|_| pose()).collect();
+            let [px, py, pc, ps] = compose(node, means[0]);
+            let targets = [
+                pose(),
+                [px, py, pc, ps],
+                [px, py, -pc, -ps],
+                [px, py, -ps, pc],
+            ];
+            let unit = UnitMeans::new(means.iter().copied());
+            for target in targets {
+                let mut sims = vec![f64::NAN; means.len()];
+                unit.score(&mut sims, node, target, 21.2);
+                for (m, got) in means.iter().zip(&sims) {
+                    let want = exp_core::similarity_raw(compose(node, *m), target, 21.2);
+                    assert_eq!(got.to_bits(), want.to_bits(), "{got} against {want}");
+                    let kind = if want == 0.0 {
+                        2
+                    } else {
+                        usize::from(want.is_infinite())
+                    };
+                    compared[kind] += 1;
+                }
+            }
+        }
+        assert!(compared.iter().all(|&n| n >= 2_000), "{compared:?}");
+    }
 
     /// [`ExpRrtPlanner::push_verdict`] without clearing placements in bulk: every
     /// placement tested one by one, in the same order (the broad phase kept).
