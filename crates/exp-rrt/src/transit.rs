@@ -510,8 +510,12 @@ pub fn plan_disc_path_within(
     detour_within(space, from, to, config, max_nodes, rng, None)
 }
 
+/// How many directions round the object [`detour_within`] puts waypoints in (at two
+/// margins each).
+const VIA_COUNT: usize = 12;
+
 /// The twelve directions of [`detour_within`]'s waypoints round the object.
-static VIA_DIRECTIONS: std::sync::LazyLock<[exp_core::na::Vector2<f64>; 12]> =
+static VIA_DIRECTIONS: std::sync::LazyLock<[exp_core::na::Vector2<f64>; VIA_COUNT]> =
     std::sync::LazyLock::new(|| {
         std::array::from_fn(|k| {
             let a = f64::from(k as u8) * std::f64::consts::TAU / 12.0;
@@ -529,7 +533,7 @@ const VIA_LEG_STARTS: usize = 8;
 type LegContext = (u64, bool, [Option<[u64; 3]>; 2]);
 
 /// A start's first legs in [`ViaLegs`]: per waypoint, the verdict and its context.
-type StartLegs = [Option<(LegContext, bool)>; 24];
+type StartLegs = [Option<(LegContext, bool)>; 2 * VIA_COUNT];
 
 /// The first legs of [`detour_within`]'s detours, kept across transits that start at the
 /// same point around the object at the same pose (the transits to the push starts from one
@@ -573,7 +577,7 @@ impl ViaLegs {
             if self.starts.len() >= VIA_LEG_STARTS {
                 self.starts.remove(0);
             }
-            self.starts.push((key, [None; 24]));
+            self.starts.push((key, [None; 2 * VIA_COUNT]));
             self.starts.len() - 1
         };
         (&mut self.starts[i].1, &mut self.hits)
@@ -623,13 +627,15 @@ pub(crate) fn detour_within(
     if let Some(o) = &space.object {
         let c = Point2::from(o.iso.translation.vector);
         let reach = o.shape.compute_local_aabb().extents().norm() / 2.0 + space.radius;
-        let mut vias: Vec<(f64, usize, Point2<f64>)> = [0.15, 0.6]
-            .iter()
-            .flat_map(|margin| VIA_DIRECTIONS.iter().map(move |u| c + u * (reach + margin)))
-            .enumerate()
-            .map(|(k, v)| ((v - from).norm() + (to - v).norm(), k, v))
-            .collect();
-        vias.sort_by(|a, b| a.0.total_cmp(&b.0));
+        // Each direction at the near margin, then each at the far one; on the stack.
+        let directions = &*VIA_DIRECTIONS;
+        let mut vias: [(f64, usize, Point2<f64>); 2 * VIA_COUNT] = std::array::from_fn(|k| {
+            let margin = if k < VIA_COUNT { 0.15 } else { 0.6 };
+            let v = c + directions[k % VIA_COUNT] * (reach + margin);
+            ((v - from).norm() + (to - v).norm(), k, v)
+        });
+        // Shortest first, ties in the order made (as a stable sort leaves them).
+        vias.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         let mut kept = legs.map(|l| l.verdicts(&from, &o.iso));
         for (_, k, v) in vias {
             let context = kept.as_ref().and_then(|_| leg_context(o, &from, &v));
