@@ -448,9 +448,8 @@ struct Primitive {
     robot_chunks: Vec<RunDisc>,
 }
 
-/// Poses in the [`unit_pose`] form `[x, y, cos, sin]`, one array per component, so that
-/// [`UnitMeans::score`]'s loop runs over contiguous arrays the compiler can score two (or
-/// more) poses at a time in.
+/// Poses in the [`unit_pose`] form `[x, y, cos, sin]`, each component in its own array, so
+/// that [`UnitMeans::score`]'s loop can be vectorised.
 #[derive(Debug, Clone, Default)]
 struct UnitMeans {
     x: Vec<f64>,
@@ -460,7 +459,7 @@ struct UnitMeans {
 }
 
 impl UnitMeans {
-    fn new(poses: impl Iterator<Item = [f64; 4]>) -> Self {
+    fn new(poses: impl IntoIterator<Item = [f64; 4]>) -> Self {
         let mut m = Self::default();
         for [x, y, c, s] in poses {
             m.x.push(x);
@@ -472,11 +471,15 @@ impl UnitMeans {
     }
 
     /// Eq. 3's similarity of each pose composed onto `node` (both in the unit-pose form)
-    /// to `target`, into `sims`: [`exp_core::similarity_raw`]`(node * pose, target, d_max)` bit for
-    /// bit for finite poses, with the same operations in the same order. Its branches
-    /// (the zero distance) are a select here, which lets the loop be vectorised.
+    /// to `target`, into `sims` (one per pose): the value of
+    /// [`exp_core::similarity_raw`]`(node * pose, target, d_max)` bit for bit, for a
+    /// positive `d_max` and composed poses with finite coordinates (the planner's), from
+    /// the same operations in the same order. `similarity_raw`'s branches at zero distance
+    /// are a select here, which lets the loop be vectorised.
     fn score(&self, sims: &mut [f64], node: [f64; 4], target: [f64; 4], d_max: f64) {
-        let n = sims.len().min(self.x.len());
+        debug_assert!(d_max > 0.0, "d_max must be positive, got {d_max}");
+        assert_eq!(sims.len(), self.x.len(), "one similarity per pose");
+        let n = sims.len();
         let (xs, ys, cs, ss) = (&self.x[..n], &self.y[..n], &self.c[..n], &self.s[..n]);
         let [ox, oy, c, s] = node;
         let [tx, ty, tc, ts] = target;
@@ -487,9 +490,11 @@ impl UnitMeans {
             let (dx, dy) = (px - tx, py - ty);
             let dist = (dx * dx + dy * dy).sqrt();
             let cos = (pc * tc + ps * ts).clamp(-1.0, 1.0);
-            // At zero distance d_max / 0 is infinite, and its product with the cosine the
-            // signed infinity `similarity_raw` gives, or NaN for a zero cosine, where it
-            // gives 0.
+            // `dist` is a square root, never -0. At zero distance the positive d_max / 0 is
+            // +inf, and its product with the cosine the signed infinity `similarity_raw`
+            // gives, or NaN for a zero (or NaN) cosine, where it gives 0. At a positive
+            // distance the product is `similarity_raw`'s value, NaN included (a NaN
+            // cosine), hence the distance in the test.
             let v = d_max / dist * cos;
             sims[i] = if dist > 0.0 || !v.is_nan() { v } else { 0.0 };
         }
@@ -2038,8 +2043,8 @@ mod tests {
                 rng.random_range(-4.0..4.0),
             ))
         };
-        // Finite, infinite and zero similarities compared.
-        let mut compared = [0usize; 3];
+        // Finite, +inf, -inf and 0 similarities compared.
+        let mut compared = [0usize; 4];
         for _ in 0..2_000 {
             let node = pose();
             let means: Vec<[f64; 4]> = (0..8).map(|_| pose()).collect();
@@ -2051,18 +2056,22 @@ mod tests {
                 [px, py, -ps, pc],
             ];
             let unit = UnitMeans::new(means.iter().copied());
-            for target in targets {
+            for (t, target) in targets.into_iter().enumerate() {
                 let mut sims = vec![f64::NAN; means.len()];
                 unit.score(&mut sims, node, target, 21.2);
                 for (m, got) in means.iter().zip(&sims) {
                     let want = exp_core::similarity_raw(compose(node, *m), target, 21.2);
                     assert_eq!(got.to_bits(), want.to_bits(), "{got} against {want}");
-                    let kind = if want == 0.0 {
-                        2
-                    } else {
-                        usize::from(want.is_infinite())
-                    };
+                    let kind = [f64::INFINITY, f64::NEG_INFINITY, 0.0]
+                        .iter()
+                        .position(|&k| want == k)
+                        .map_or(0, |k| k + 1);
                     compared[kind] += 1;
+                }
+                // The first mean lands the node on targets 1 to 3: facing the same way,
+                // back, and across.
+                if t > 0 {
+                    assert_eq!(sims[0], [f64::INFINITY, f64::NEG_INFINITY, 0.0][t - 1]);
                 }
             }
         }

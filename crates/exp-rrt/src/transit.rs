@@ -510,15 +510,15 @@ pub fn plan_disc_path_within(
     detour_within(space, from, to, config, max_nodes, rng, None)
 }
 
-/// How many directions round the object [`detour_within`] puts waypoints in (at two
-/// margins each).
-const VIA_COUNT: usize = 12;
+/// How many directions round the object [`detour_within`] puts waypoints in, each at two
+/// margins: twice as many waypoints.
+const VIA_DIRECTION_COUNT: usize = 12;
 
-/// The twelve directions of [`detour_within`]'s waypoints round the object.
-static VIA_DIRECTIONS: std::sync::LazyLock<[exp_core::na::Vector2<f64>; VIA_COUNT]> =
+/// The directions of [`detour_within`]'s waypoints round the object, evenly spaced.
+static VIA_DIRECTIONS: std::sync::LazyLock<[exp_core::na::Vector2<f64>; VIA_DIRECTION_COUNT]> =
     std::sync::LazyLock::new(|| {
         std::array::from_fn(|k| {
-            let a = f64::from(k as u8) * std::f64::consts::TAU / 12.0;
+            let a = f64::from(k as u8) * std::f64::consts::TAU / VIA_DIRECTION_COUNT as f64;
             exp_core::na::Vector2::new(a.cos(), a.sin())
         })
     });
@@ -533,12 +533,12 @@ const VIA_LEG_STARTS: usize = 8;
 type LegContext = (u64, bool, [Option<[u64; 3]>; 2]);
 
 /// A start's first legs in [`ViaLegs`]: per waypoint, the verdict and its context.
-type StartLegs = [Option<(LegContext, bool)>; 2 * VIA_COUNT];
+type StartLegs = [Option<(LegContext, bool)>; 2 * VIA_DIRECTION_COUNT];
 
 /// The first legs of [`detour_within`]'s detours, kept across transits that start at the
 /// same point around the object at the same pose (the transits to the push starts from one
 /// node of the push tree): for each start (its point's and the object pose's bits), each
-/// of the 24 waypoints' verdict with the [`LegContext`] it was found in.
+/// waypoint's verdict with the [`LegContext`] it was found in.
 ///
 /// A leg is tested in pieces cut where the zones ([`TRANSIT_END_ZONE_M`]) of the space's
 /// relaxed ends cross it, each piece with the allowance of the zones it lies in. An end
@@ -577,7 +577,7 @@ impl ViaLegs {
             if self.starts.len() >= VIA_LEG_STARTS {
                 self.starts.remove(0);
             }
-            self.starts.push((key, [None; 2 * VIA_COUNT]));
+            self.starts.push((key, [None; 2 * VIA_DIRECTION_COUNT]));
             self.starts.len() - 1
         };
         (&mut self.starts[i].1, &mut self.hits)
@@ -629,11 +629,12 @@ pub(crate) fn detour_within(
         let reach = o.shape.compute_local_aabb().extents().norm() / 2.0 + space.radius;
         // Each direction at the near margin, then each at the far one; on the stack.
         let directions = &*VIA_DIRECTIONS;
-        let mut vias: [(f64, usize, Point2<f64>); 2 * VIA_COUNT] = std::array::from_fn(|k| {
-            let margin = if k < VIA_COUNT { 0.15 } else { 0.6 };
-            let v = c + directions[k % VIA_COUNT] * (reach + margin);
-            ((v - from).norm() + (to - v).norm(), k, v)
-        });
+        let mut vias: [(f64, usize, Point2<f64>); 2 * VIA_DIRECTION_COUNT] =
+            std::array::from_fn(|k| {
+                let margin = if k < VIA_DIRECTION_COUNT { 0.15 } else { 0.6 };
+                let v = c + directions[k % VIA_DIRECTION_COUNT] * (reach + margin);
+                ((v - from).norm() + (to - v).norm(), k, v)
+            });
         // Shortest first, ties in the order made (as a stable sort leaves them).
         vias.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         let mut kept = legs.map(|l| l.verdicts(&from, &o.iso));
