@@ -17,7 +17,9 @@
 //! next push: off the plan means no safe push is expected to land within the bound of the
 //! plan's next pose. If a test fails, or the next transit is blocked, or no push (the
 //! planned one without tracking) is collision-free from where the object really is, re-plan
-//! from the observed pose. A transit that moves the object is stopped at once, and the
+//! from the observed pose: first back onto the plan being left, a short search to its
+//! pose [`ExecuteConfig::rejoin_m`] farther along, whose pushes the plan's remaining steps
+//! follow; a search toward the goal where that finds nothing. A transit that moves the object is stopped at once, and the
 //! object re-planned for where it comes to rest. A push that brings the object or the robot
 //! too close to the furniture, or that sends the object rolling toward it faster than it
 //! can stop, is stopped at once too ([`ExecuteConfig::guard_m`],
@@ -32,6 +34,7 @@
 //! statistics: the test reads the library as it is updated, while the planners (and so the
 //! tracking choice) keep the means they were built with until they are rebuilt.
 
+use std::rc::Rc;
 use std::time::Instant;
 
 use exp_core::na::{Matrix3, Vector3};
@@ -291,6 +294,34 @@ pub struct ExecuteConfig {
     /// variant turns it off.
     #[serde(default = "default_true")]
     pub escape_avoids_guarded: bool,
+    /// A re-plan first plans back onto the plan it leaves (plan repair), this far along
+    /// it, metres: from the plan's pose nearest the object (at or after the step execution
+    /// was at), the first pose at least this far along the plan's poses becomes a short
+    /// search's goal (with the planner's goal tolerance and at most
+    /// [`ExecuteConfig::rejoin_max_nodes`] nodes), and the plan's steps from there follow
+    /// the pushes found. Where that search fails, or less than this is left of the plan,
+    /// the re-plan searches toward the goal as without. 0 turns it off. Default 1.5.
+    ///
+    /// A re-plan usually happens a few centimetres to a few decimetres off a plan that is
+    /// still good further on, and a search back onto it is a few metres shorter than one to
+    /// the goal. Measured on the benchmark's 480 runs (seeds 1 and 2; docs/results.md)
+    /// against the same method re-planning from scratch: the same successes (389 against
+    /// 387), the planning time per run a quarter (mean 176 ms against 688 ms on seed 1),
+    /// the median plan about a third as long and the 95th percentile about a seventh; but
+    /// more re-plans per run (13.2 against 10.5 on seed 1, 12.4 against 11.1 on seed 2),
+    /// since the pushes after the junction go where the object already drifted off once,
+    /// and 1 contact in 480 runs against 0 (seed 2, the tray cart in the cafeteria: the
+    /// robot's transit to a push start brushed the cart's corner in the last half metre,
+    /// where a transit may come as close to the object as its end does, and the cart
+    /// rolled 15 cm into a table; a run rejoining changed, not a rejoin's own push). Rejoining
+    /// only after a drift, a stray or a disturbance, with half the goal tolerance, 3 m
+    /// ahead, or only once past the last junction were each measured no better. The
+    /// benchmark's `no-rejoin` variant turns it off.
+    #[serde(default = "default_rejoin_m")]
+    pub rejoin_m: f64,
+    /// The largest tree of the search back onto the plan ([`ExecuteConfig::rejoin_m`]).
+    #[serde(default = "default_rejoin_nodes")]
+    pub rejoin_max_nodes: usize,
 }
 
 /// The window over which the guard estimates the object's velocity
@@ -350,6 +381,14 @@ fn default_homing() -> usize {
     2
 }
 
+fn default_rejoin_m() -> f64 {
+    1.5
+}
+
+fn default_rejoin_nodes() -> usize {
+    300
+}
+
 impl Default for ExecuteConfig {
     fn default() -> Self {
         Self {
@@ -380,6 +419,8 @@ impl Default for ExecuteConfig {
             guard_trend: true,
             end_after_guarded_escape: true,
             escape_avoids_guarded: true,
+            rejoin_m: default_rejoin_m(),
+            rejoin_max_nodes: default_rejoin_nodes(),
         }
     }
 }
@@ -468,6 +509,10 @@ pub enum Event {
         steps: usize,
         /// Planning time, milliseconds.
         plan_time_ms: f64,
+        /// The plan rejoins the one being followed: its first pushes lead back onto that
+        /// plan, whose remaining steps follow ([`ExecuteConfig::rejoin_m`]).
+        #[serde(default)]
+        rejoined: bool,
     },
     /// A push was carried out.
     Pushed {
@@ -535,6 +580,10 @@ pub struct ExecutionReport {
     /// ([`ExecuteConfig::track`]).
     #[serde(default)]
     pub tracking_pushes: usize,
+    /// Of the re-plans, those that rejoined the plan being followed
+    /// ([`ExecuteConfig::rejoin_m`]) instead of searching toward the goal.
+    #[serde(default)]
+    pub rejoins: usize,
     /// Of the pushes, those the guard stopped short ([`ExecuteConfig::guard_m`]), escape pushes
     /// included. Each is followed by a re-plan ([`ReplanReason::Guarded`]) unless the run
     /// ends there or [`ExecuteConfig::track_after_guard`] goes on along the plan.
@@ -568,6 +617,7 @@ impl ExecutionReport {
             replans: 0,
             pushes: 0,
             tracking_pushes: 0,
+            rejoins: 0,
             guarded_pushes: 0,
             guard_lookahead_s: 0.0,
             final_object: [0.0; 3],
@@ -681,6 +731,8 @@ pub fn execute<W: World, O: Observer + ?Sized>(
     // The experiences the guard stopped since the object's last unguarded push (see
     // [`ExecuteConfig::escape_avoids_guarded`]).
     let mut guarded_here: Vec<u32> = Vec::new();
+    // The plan being followed, for the next re-plan to rejoin.
+    let mut following: Option<FollowedPlan> = None;
     'replan: loop {
         let obs = world.observe();
         if at_goal(&obs.object) {
@@ -699,10 +751,15 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             _ => (planners, None),
         };
         let mut no_way_on = false;
+        let rejoin = following
+            .as_ref()
+            .filter(|_| cfg.rejoin_m > 0.0)
+            .and_then(|f| Some((f, rejoin_node(f, &obs.object, cfg)?, cfg.rejoin_max_nodes)));
         let Some((plan, planner, with_transit)) = timed_plan(
             strict,
             &obs,
             &goal,
+            rejoin,
             transit_required,
             rng,
             &mut report,
@@ -711,6 +768,8 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             let Some(escape) = escape.filter(|_| no_way_on && cfg.monitor) else {
                 break;
             };
+            // The escape moves the object off wherever the last plan went.
+            following = None;
             if report.pushes >= cfg.max_pushes {
                 report.failure = Some(Failure::PushLimit {
                     limit: cfg.max_pushes,
@@ -769,13 +828,15 @@ pub fn execute<W: World, O: Observer + ?Sized>(
         };
 
         // The plan's object poses: where each step starts, then where the last one ends.
-        let nodes: Vec<Se2<Global, Object>> = plan
-            .steps
-            .first()
-            .map(|s| s.object_start)
-            .into_iter()
-            .chain(plan.steps.iter().map(|s| s.expected.mean()))
-            .collect();
+        let nodes: Rc<Vec<Se2<Global, Object>>> = Rc::new(
+            plan.steps
+                .first()
+                .map(|s| s.object_start)
+                .into_iter()
+                .chain(plan.steps.iter().map(|s| s.expected.mean()))
+                .collect(),
+        );
+        let plan = Rc::new(plan);
         let tracking = cfg.monitor && cfg.track;
         // The next step of the plan, and the pushes made toward the goal past its end.
         let mut k = 0;
@@ -794,6 +855,11 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             if tracking {
                 k = along_plan(&nodes, k, &here.object, cfg);
             }
+            following = Some(FollowedPlan {
+                nodes: Rc::clone(&nodes),
+                plan: Rc::clone(&plan),
+                k,
+            });
             // The pose this push aims for, and the plan's push for it.
             let (planned, target) = if let Some(s) = plan.steps.get(k) {
                 (Some(s.experience), s.expected.mean())
@@ -1768,22 +1834,120 @@ fn learn_outcome(
     }
 }
 
+/// Where a re-plan may rejoin the plan being followed ([`ExecuteConfig::rejoin_m`]): the
+/// plan's poses (where its steps start, then where the last one ends), its steps, and the
+/// step execution was at.
+struct FollowedPlan {
+    nodes: Rc<Vec<Se2<Global, Object>>>,
+    plan: Rc<Plan>,
+    k: usize,
+}
+
+/// The node of the followed plan a re-plan from `object` plans back to: from the node
+/// nearest the object (by [`drift_cost`]) at or after the step execution was at,
+/// [`ExecuteConfig::rejoin_m`] farther along the plan. `None` where less than that is left
+/// before the plan's last pose (the goal itself is then as near).
+fn rejoin_node(
+    f: &FollowedPlan,
+    object: &Se2<Global, Object>,
+    cfg: &ExecuteConfig,
+) -> Option<usize> {
+    let nodes = &f.nodes;
+    let last = nodes.len().checked_sub(1)?;
+    let near = (f.k.min(last)..=last).min_by(|&a, &b| {
+        drift_cost(cfg, object, &nodes[a])
+            .total_cmp(&drift_cost(cfg, object, &nodes[b]))
+            .then(a.cmp(&b))
+    })?;
+    let mut along = 0.0;
+    for j in near + 1..last {
+        along += nodes[j].distance(&nodes[j - 1]);
+        if along >= cfg.rejoin_m {
+            return Some(j);
+        }
+    }
+    None
+}
+
 /// Plans from the current observation, logging the time and the event; on failure sets
 /// the report's failure and returns `None`, with `no_way_on` set when the last planner
 /// (the bare footprint), planning the pushes alone, found no way on ([`found_no_way_on`]).
-/// Returns the plan, the planner that made it
-/// and whether the plan includes the robot's first transit. With `transit_required` a plan
-/// without the first transit is not accepted.
+/// Returns the plan, the planner that made it and whether the plan includes the robot's
+/// first transit. With `transit_required` a plan without the first transit is not
+/// accepted.
+///
+/// With `rejoin` (the followed plan, the node to rejoin it at and the search's node
+/// limit; [`ExecuteConfig::rejoin_m`]), a short search toward that node comes first, and
+/// the followed plan's steps from there are appended to the pushes it finds; where it
+/// finds none, the planners search toward the goal as without. The time logged runs from
+/// the first attempt, the failed rejoin included.
+#[allow(clippy::too_many_arguments)]
 fn timed_plan<'p>(
     planners: &[&'p ExpRrtPlanner],
     obs: &exp_core::Observation,
     goal: &Se2<Global, Object>,
+    rejoin: Option<(&FollowedPlan, usize, usize)>,
     transit_required: bool,
     rng: &mut DetRng,
     report: &mut ExecutionReport,
     no_way_on: &mut bool,
 ) -> Option<(Plan, &'p ExpRrtPlanner, bool)> {
     let started = Instant::now();
+    let rejoined = rejoin.and_then(|(f, j, max_nodes)| {
+        let mut ignored = false;
+        let (mut plan, planner, with_transit) = plan_with(
+            planners,
+            obs,
+            &f.nodes[j],
+            Some(max_nodes),
+            transit_required,
+            rng,
+            &mut ignored,
+        )
+        .ok()?;
+        tracing::debug!(node = j, of = f.nodes.len(), "rejoined the plan");
+        plan.steps.extend_from_slice(&f.plan.steps[j..]);
+        Some((plan, planner, with_transit, true))
+    });
+    let planned = match rejoined {
+        Some(found) => Ok(found),
+        None => plan_with(planners, obs, goal, None, transit_required, rng, no_way_on)
+            .map(|(plan, planner, with_transit)| (plan, planner, with_transit, false)),
+    };
+    let ms = started.elapsed().as_secs_f64() * 1e3;
+    report.plan_time_ms_total += ms;
+    match planned {
+        Ok((plan, planner, with_transit, rejoined)) => {
+            report.rejoins += usize::from(rejoined);
+            report.events.push(Event::Planned {
+                time_secs: obs.time_secs,
+                object: obs.object.to_array(),
+                steps: plan.steps.len(),
+                plan_time_ms: ms,
+                rejoined,
+            });
+            report.plans.push(plan.clone());
+            Some((plan, planner, with_transit))
+        }
+        Err(reason) => {
+            report.failure = Some(Failure::NoPlan { reason });
+            None
+        }
+    }
+}
+
+/// The planners tried in order toward `goal` (with at most `max_nodes` nodes each, if
+/// given): the first plan found, with its planner and whether it includes the robot's
+/// first transit; or the last planner's error.
+fn plan_with<'p>(
+    planners: &[&'p ExpRrtPlanner],
+    obs: &exp_core::Observation,
+    goal: &Se2<Global, Object>,
+    max_nodes: Option<usize>,
+    transit_required: bool,
+    rng: &mut DetRng,
+    no_way_on: &mut bool,
+) -> std::result::Result<(Plan, &'p ExpRrtPlanner, bool), String> {
     let mut last_error = None;
     for (index, planner) in planners.iter().enumerate() {
         *no_way_on = false;
@@ -1802,7 +1966,11 @@ fn timed_plan<'p>(
             );
             continue;
         }
-        let mut planned = planner.plan(obs.object, robot, *goal, rng);
+        let plan = |robot, rng: &mut DetRng| match max_nodes {
+            Some(n) => planner.plan_within(obs.object, robot, *goal, n, rng),
+            None => planner.plan(obs.object, robot, *goal, rng),
+        };
+        let mut planned = plan(robot, rng);
         let mut with_transit = robot.is_some();
         if !transit_required
             && robot.is_some()
@@ -1812,29 +1980,19 @@ fn timed_plan<'p>(
         {
             // No first transit out of where the robot stands (a tight spot): plan the pushes
             // alone; execution plans each transit when it gets there.
-            planned = planner.plan(obs.object, None, *goal, rng);
+            planned = plan(None, rng);
             with_transit = false;
         }
         tracing::debug!(
             planner = index,
             with_transit,
             found = planned.is_ok(),
+            rejoin = max_nodes.is_some(),
             ms = attempt.elapsed().as_secs_f64() * 1e3,
             "plan attempt"
         );
         match planned {
-            Ok(plan) => {
-                let ms = started.elapsed().as_secs_f64() * 1e3;
-                report.plan_time_ms_total += ms;
-                report.events.push(Event::Planned {
-                    time_secs: obs.time_secs,
-                    object: obs.object.to_array(),
-                    steps: plan.steps.len(),
-                    plan_time_ms: ms,
-                });
-                report.plans.push(plan.clone());
-                return Some((plan, planner, with_transit));
-            }
+            Ok(plan) => return Ok((plan, planner, with_transit)),
             Err(e) => {
                 // Only a search without the robot's first transit: one blocked by that
                 // transit alone is no reason to loosen the checks.
@@ -1843,11 +2001,7 @@ fn timed_plan<'p>(
             }
         }
     }
-    report.plan_time_ms_total += started.elapsed().as_secs_f64() * 1e3;
-    report.failure = Some(Failure::NoPlan {
-        reason: last_error.unwrap_or_else(|| "no planner given".to_owned()),
-    });
-    None
+    Err(last_error.unwrap_or_else(|| "no planner given".to_owned()))
 }
 
 /// Records a re-plan; returns false (with the failure set) when the limit is exceeded.
@@ -2119,6 +2273,58 @@ mod tests {
         assert_eq!(along_plan(&nodes, 4, &pose(0.0, 0.0, 0.0), &cfg), 4);
         // Past the last step: the end.
         assert_eq!(along_plan(&nodes, 7, &pose(1.4, 0.0, 0.0), &cfg), 7);
+    }
+
+    /// The re-plan's way back onto the plan aims `rejoin_m` along the plan from the pose
+    /// nearest the object, never behind the step execution was at, and not at the plan's
+    /// last pose (the goal is as near then).
+    #[test]
+    fn a_replan_rejoins_the_plan_its_rejoin_distance_past_the_nearest_pose() {
+        let cfg = ExecuteConfig {
+            rejoin_m: 1.0,
+            ..ExecuteConfig::default()
+        };
+        // 21 poses 0.25 m apart along x, turning 2 degrees per step.
+        let nodes: Vec<_> = (0..21)
+            .map(|i| pose(f64::from(i) * 0.25, 0.0, f64::from(i) * 2f64.to_radians()))
+            .collect();
+        let followed = |k| FollowedPlan {
+            nodes: Rc::new(nodes.clone()),
+            plan: Rc::new(Plan {
+                steps: Vec::new(),
+                stats: exp_rrt::PlanStats::default(),
+            }),
+            k,
+        };
+        // Beside pose 4 (1.0 m): 1.0 m on is pose 8.
+        let beside = pose(1.02, 0.2, 8f64.to_radians());
+        assert_eq!(rejoin_node(&followed(2), &beside, &cfg), Some(8));
+        // The nearest pose is looked for anywhere ahead of the step...
+        assert_eq!(
+            rejoin_node(&followed(0), &pose(3.0, 0.1, 0.4), &cfg),
+            Some(16)
+        );
+        // ...but not behind it: from step 10, pose 10 is the nearest.
+        assert_eq!(rejoin_node(&followed(10), &beside, &cfg), Some(14));
+        // Less than 1 m left before the last pose (5.0 m): no rejoin.
+        assert_eq!(
+            rejoin_node(&followed(17), &pose(4.25, 0.0, 0.6), &cfg),
+            None
+        );
+        assert_eq!(rejoin_node(&followed(0), &pose(4.3, 0.0, 0.6), &cfg), None);
+        // 1.0 m before the last pose, 1.0 m on is the last pose itself: no rejoin either.
+        assert_eq!(rejoin_node(&followed(0), &pose(4.0, 0.0, 0.56), &cfg), None);
+        // 1.25 m before it, 1.0 m on is pose 19, short of the last: rejoined there.
+        assert_eq!(
+            rejoin_node(&followed(0), &pose(3.75, 0.0, 0.52), &cfg),
+            Some(19)
+        );
+        // An empty plan has nothing to rejoin.
+        let empty = FollowedPlan {
+            nodes: Rc::new(Vec::new()),
+            ..followed(0)
+        };
+        assert_eq!(rejoin_node(&empty, &beside, &cfg), None);
     }
 
     /// The straight drive-in from the staging pose to a push start is checked along its

@@ -370,6 +370,7 @@ mod tests {
             replans: usize::try_from(bits >> 1 & 7).unwrap(),
             pushes: 40 + usize::try_from(bits >> 4 & 3).unwrap(),
             tracking_pushes: 0,
+            rejoins: 0,
             guarded_pushes: 0,
             collisions: usize::try_from(bits >> 6 & 1).unwrap(),
             first_plan_found: true,

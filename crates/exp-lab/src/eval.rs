@@ -84,11 +84,14 @@ pub enum Variant {
     /// An escape push may use an experience the guard just stopped
     /// ([`exp_behave::execute::ExecuteConfig::escape_avoids_guarded`] off).
     EscapeRepeatsGuarded,
+    /// Every re-plan searches toward the goal from scratch, without first planning back
+    /// onto the plan it leaves ([`exp_behave::execute::ExecuteConfig::rejoin_m`] 0).
+    NoRejoin,
 }
 
 impl Variant {
     /// All variants, full first.
-    pub const ALL: [Variant; 15] = [
+    pub const ALL: [Variant; 16] = [
         Variant::Full,
         Variant::NoSigma,
         Variant::NoReplan,
@@ -104,6 +107,7 @@ impl Variant {
         Variant::ReplanAfterGuard,
         Variant::EscapeOnAfterGuard,
         Variant::EscapeRepeatsGuarded,
+        Variant::NoRejoin,
     ];
 
     /// The name used in reports.
@@ -125,6 +129,7 @@ impl Variant {
             Variant::ReplanAfterGuard => "replan-after-guard",
             Variant::EscapeOnAfterGuard => "escape-on-after-guard",
             Variant::EscapeRepeatsGuarded => "escape-repeats-guarded",
+            Variant::NoRejoin => "no-rejoin",
         }
     }
 
@@ -158,6 +163,7 @@ impl Variant {
             Variant::ReplanAfterGuard => opts.execute.track_after_guard = false,
             Variant::EscapeOnAfterGuard => opts.execute.end_after_guarded_escape = false,
             Variant::EscapeRepeatsGuarded => opts.execute.escape_avoids_guarded = false,
+            Variant::NoRejoin => opts.execute.rejoin_m = 0.0,
         }
     }
 }
@@ -227,6 +233,10 @@ pub struct TrialResult {
     pub pushes: usize,
     /// Of those, pushes plan tracking chose instead of the plan's own.
     pub tracking_pushes: usize,
+    /// Of the re-plans, those that rejoined the plan being followed (0 in results
+    /// written before rejoining).
+    #[serde(default)]
+    pub rejoins: usize,
     /// Of the pushes, those execution's guard stopped short.
     pub guarded_pushes: usize,
     /// Object or robot contacts with obstacles or bounds.
@@ -281,6 +291,7 @@ impl TrialResult {
             replans: 0,
             pushes: 0,
             tracking_pushes: 0,
+            rejoins: 0,
             guarded_pushes: 0,
             collisions: 0,
             first_plan_found: false,
@@ -400,6 +411,7 @@ pub fn evaluate(
                 replans: out.report.replans,
                 pushes: out.report.pushes,
                 tracking_pushes: out.report.tracking_pushes,
+                rejoins: out.report.rejoins,
                 guarded_pushes: out.report.guarded_pushes,
                 collisions: out.collisions,
                 first_plan_found: first.is_some(),

@@ -1100,7 +1100,23 @@ impl ExpRrtPlanner {
         goal: Se2<Global, Object>,
         rng: &mut DetRng,
     ) -> PlanReport {
-        self.plan_searching(object_start, robot_start, goal, rng, true)
+        self.plan_searching(object_start, robot_start, goal, rng, true, None)
+    }
+
+    /// [`ExpRrtPlanner::plan`] with a smaller tree: at most `max_nodes` nodes (and 20
+    /// iterations per node), or the configuration's limits where those are lower. For a
+    /// search expected to be short that should give up quickly when it is not, such as
+    /// the way back onto a plan being followed.
+    pub fn plan_within(
+        &self,
+        object_start: Se2<Global, Object>,
+        robot_start: Option<Se2<Global, Robot>>,
+        goal: Se2<Global, Object>,
+        max_nodes: usize,
+        rng: &mut DetRng,
+    ) -> std::result::Result<Plan, PlanError> {
+        self.plan_searching(object_start, robot_start, goal, rng, true, Some(max_nodes))
+            .result
     }
 
     /// [`ExpRrtPlanner::plan_detailed`]; with `transit_precheck` false, every candidate's
@@ -1116,6 +1132,7 @@ impl ExpRrtPlanner {
         goal: Se2<Global, Object>,
         rng: &mut DetRng,
         transit_precheck: bool,
+        node_limit: Option<usize>,
     ) -> PlanReport {
         let started = Instant::now();
         let empty_tree = || SearchTree {
@@ -1174,10 +1191,16 @@ impl ExpRrtPlanner {
             counters: Counters::default(),
             start_depth,
         };
+        let max_nodes = node_limit.map_or(self.config.max_nodes, |n| n.min(self.config.max_nodes));
         let max_iterations = self
             .config
             .max_iterations
             .unwrap_or(self.config.max_nodes as u64 * 20);
+        let max_iterations = if node_limit.is_some() {
+            max_iterations.min(max_nodes as u64 * 20)
+        } else {
+            max_iterations
+        };
         let object = &self.object;
         let checker = &self.checker;
         let validity = move |p: &Se2<Global, Object>| {
@@ -1193,7 +1216,7 @@ impl ExpRrtPlanner {
         .with_validity(validity)
         .with_goal_bias(self.config.goal_bias)
         .with_termination((
-            NodeLimit(self.config.max_nodes),
+            NodeLimit(max_nodes),
             (
                 IterationLimit(max_iterations),
                 self.config.deadline.map(Deadline),
@@ -2159,7 +2182,8 @@ mod tests {
                     .then_some(robot);
                 let [with, without] = [true, false].map(|precheck| {
                     let mut rng = rng_from_seed(k as u64);
-                    let report = planner.plan_searching(p.start, robot, p.goal, &mut rng, precheck);
+                    let report =
+                        planner.plan_searching(p.start, robot, p.goal, &mut rng, precheck, None);
                     (report, rng.random::<u64>())
                 });
                 let ((a, rng_a), (b, rng_b)) = (with, without);

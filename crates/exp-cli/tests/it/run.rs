@@ -125,6 +125,7 @@ fn learn_then_run_reaches_the_goal_safely_and_reports_json() {
         "pushes",
         "tracking_pushes",
         "guarded_pushes",
+        "rejoins",
         "guard_lookahead_s",
         "collisions",
         "final_error",
@@ -411,6 +412,7 @@ fn exp_run_replays_each_trial_of_its_variant(out_dir: &Path, lib: &Path, maps: &
             "pushes",
             "replans",
             "guarded_pushes",
+            "rejoins",
             "collisions",
         ] {
             assert_eq!(v[key], r[key], "{key}: exp run {v} against the trial {r}");

@@ -688,3 +688,48 @@ fn every_push_reports_where_the_robot_started_it() {
     }
     assert!(errors.iter().any(|e| e[0].hypot(e[1]) > 1e-4), "{errors:?}");
 }
+
+/// A re-plan plans back onto the plan it leaves ([`ExecuteConfig::rejoin_m`]): some plan
+/// of the run ends with the steps of the plan before it from some step on, after pushes
+/// of its own; with rejoining off, every re-plan is a fresh search whose steps are its
+/// own.
+///
+/// [`ExecuteConfig::rejoin_m`]: exp_behave::execute::ExecuteConfig::rejoin_m
+#[test]
+fn a_replan_rejoins_the_plan_it_leaves_unless_turned_off() {
+    use exp_lab::run::{RunOptions, run};
+    let (spec, library) = small_chair_library();
+    let room = map(
+        "[[obstacles]]\nkind = \"box\"\ncenter = [5.0, 1.225]\nsize = [10.0, 2.45]\n\
+         [[obstacles]]\nkind = \"box\"\ncenter = [5.0, 4.775]\nsize = [10.0, 2.45]\n",
+    );
+    let start: Se2<Global, Object> = Se2::new(1.5, 3.0, 0.0).unwrap();
+    let goal: Se2<Global, Object> = Se2::new(8.5, 3.0, 0.0).unwrap();
+    // The plans of a run that end with a later part of the plan before them.
+    let rejoined = |rejoin_m: f64| {
+        let mut opts = RunOptions {
+            seed: 7,
+            ..RunOptions::default()
+        };
+        opts.execute.rejoin_m = rejoin_m;
+        let mut lib = library.clone();
+        let out = run(&spec, &mut lib, &room, start, goal, &opts).unwrap();
+        let plans = &out.report.plans;
+        assert!(plans.len() > 1, "rejoin {rejoin_m}: no re-plan to look at");
+        let found = plans
+            .windows(2)
+            .filter(|w| {
+                let (before, after) = (&w[0].steps, &w[1].steps);
+                (1..before.len()).any(|j| {
+                    let tail = &before[j..];
+                    after.len() > tail.len() && after.ends_with(tail)
+                })
+            })
+            .count();
+        // The report counts them as they are made.
+        assert_eq!(found, out.report.rejoins, "rejoin {rejoin_m}");
+        found
+    };
+    assert!(rejoined(1.0) > 0);
+    assert_eq!(rejoined(0.0), 0);
+}

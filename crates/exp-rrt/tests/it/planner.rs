@@ -143,6 +143,54 @@ size = [0.2, 3.2]
     assert!(best.unwrap().distance_m > 1.0);
 }
 
+/// `plan_within` searches as `plan` does, with a smaller tree: the same plan where the
+/// limit is not reached, the limit's failure where it is, and never more nodes than the
+/// configuration allows.
+#[test]
+fn a_plan_within_a_node_limit_is_the_plan_or_stops_at_the_limit() {
+    let map = small_map();
+    let lib = library();
+    let planner = ExpRrtPlanner::new(&lib, &map, ExpRrtConfig::default()).unwrap();
+    let start: Se2<Global, Object> = pose(1.5, 1.5, 0.0);
+    let goal: Se2<Global, Object> = pose(6.5, 1.5, PI / 2.0);
+    let robot: Option<Se2<Global, Robot>> = Some(pose(0.5, 0.5, 0.0));
+    let full = planner
+        .plan(start, robot, goal, &mut rng_from_seed(2))
+        .unwrap();
+    let nodes = full.stats.nodes;
+    // Room for the whole tree: the same plan, push for push.
+    let within = planner
+        .plan_within(start, robot, goal, nodes, &mut rng_from_seed(2))
+        .unwrap();
+    assert_eq!(within.steps, full.steps);
+    assert_eq!(within.stats.nodes, nodes);
+    // A tree smaller than the one that found it: the search stops at the limit.
+    let err = planner
+        .plan_within(start, robot, goal, nodes / 2, &mut rng_from_seed(2))
+        .unwrap_err();
+    let Some(SearchFailure::NodeLimit { nodes: stopped }) = err.search_failure() else {
+        panic!("expected the node limit, got {err:?}");
+    };
+    assert_eq!(stopped, nodes / 2);
+    // The configuration's own limit still holds under a larger one.
+    let capped = ExpRrtPlanner::new(
+        &lib,
+        &map,
+        ExpRrtConfig {
+            max_nodes: nodes / 2,
+            ..ExpRrtConfig::default()
+        },
+    )
+    .unwrap();
+    let err = capped
+        .plan_within(start, robot, goal, nodes * 10, &mut rng_from_seed(2))
+        .unwrap_err();
+    assert_eq!(
+        err.search_failure(),
+        Some(SearchFailure::NodeLimit { nodes: nodes / 2 })
+    );
+}
+
 #[test]
 fn a_trapped_start_exhausts_the_tree_without_hanging() {
     // The object fits in a closed 0.9 m box, the robot does not: no push is ever free.
