@@ -19,8 +19,8 @@
 //! planned one without tracking) is collision-free from where the object really is, re-plan
 //! from the observed pose: first back onto the plan being left, a short search to its
 //! pose [`ExecuteConfig::rejoin_m`] farther along, whose pushes the plan's remaining steps
-//! follow; a search toward the goal where that finds nothing. A transit that moves the object is stopped at once, and the
-//! object re-planned for where it comes to rest. A push that brings the object or the robot
+//! follow; a search toward the goal where that finds nothing. A transit that moves the
+//! object is stopped at once, and the object re-planned for where it comes to rest. A push that brings the object or the robot
 //! too close to the furniture, or that sends the object rolling toward it faster than it
 //! can stop, is stopped at once too ([`ExecuteConfig::guard_m`],
 //! [`ExecuteConfig::guard_lookahead_s`]). Stop at success (the paper's criterion: within
@@ -319,8 +319,15 @@ pub struct ExecuteConfig {
     /// benchmark's `no-rejoin` variant turns it off.
     #[serde(default = "default_rejoin_m")]
     pub rejoin_m: f64,
-    /// The largest tree of the search back onto the plan ([`ExecuteConfig::rejoin_m`]).
-    #[serde(default = "default_rejoin_nodes")]
+    /// The largest tree of each search back onto the plan ([`ExecuteConfig::rejoin_m`]),
+    /// nodes. Default 300. The planners are tried in order as for any plan, each with the
+    /// robot's first transit and, where that fails, without: up to two searches per
+    /// planner. The plan's remaining steps are then executed under the checks of the
+    /// planner that found the way back, which may be narrower than theirs. Measured on
+    /// the benchmark (seed 1, docs/results.md), rejoining with the plan's own planner
+    /// only, with it and the narrower ones, or with it and the wider ones gave 77.5%,
+    /// 80.0% and 77.5% success with 1, 1 and 2 contacts, against 80.8% and none.
+    #[serde(default = "default_rejoin_max_nodes")]
     pub rejoin_max_nodes: usize,
 }
 
@@ -385,7 +392,7 @@ fn default_rejoin_m() -> f64 {
     1.5
 }
 
-fn default_rejoin_nodes() -> usize {
+fn default_rejoin_max_nodes() -> usize {
     300
 }
 
@@ -420,7 +427,7 @@ impl Default for ExecuteConfig {
             end_after_guarded_escape: true,
             escape_avoids_guarded: true,
             rejoin_m: default_rejoin_m(),
-            rejoin_max_nodes: default_rejoin_nodes(),
+            rejoin_max_nodes: default_rejoin_max_nodes(),
         }
     }
 }
@@ -510,7 +517,9 @@ pub enum Event {
         /// Planning time, milliseconds.
         plan_time_ms: f64,
         /// The plan rejoins the one being followed: its first pushes lead back onto that
-        /// plan, whose remaining steps follow ([`ExecuteConfig::rejoin_m`]).
+        /// plan, whose remaining steps follow ([`ExecuteConfig::rejoin_m`]). At the
+        /// junction the steps meet within the planner's goal tolerance, not exactly, and
+        /// the first step after it has no transit (execution plans each transit anyway).
         #[serde(default)]
         rejoined: bool,
     },
@@ -605,7 +614,9 @@ pub struct ExecutionReport {
     pub failure: Option<Failure>,
     /// What happened, in order.
     pub events: Vec<Event>,
-    /// Every plan made (the first, then one per re-plan), for drawing.
+    /// Every plan made (the first, then one per re-plan), for drawing. A plan that
+    /// rejoined the one before it ([`Event::Planned`]'s `rejoined`) is that plan's
+    /// remaining steps after pushes of its own, joined within the goal tolerance.
     #[serde(skip)]
     pub plans: Vec<Plan>,
 }
@@ -676,6 +687,23 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             reason: format!(
                 "guard_m must be a finite non-negative number, got {}",
                 cfg.guard_m
+            ),
+        });
+    }
+    if !(cfg.rejoin_m.is_finite() && cfg.rejoin_m >= 0.0) {
+        return Err(Error::Config {
+            reason: format!(
+                "rejoin_m must be a finite non-negative number (0 turns rejoining off), got {}",
+                cfg.rejoin_m
+            ),
+        });
+    }
+    if cfg.rejoin_m > 0.0 && cfg.rejoin_max_nodes < 2 {
+        return Err(Error::Config {
+            reason: format!(
+                "rejoin_max_nodes must be at least 2 for a search back onto the plan, got {} \
+                 (rejoin_m 0 turns rejoining off)",
+                cfg.rejoin_max_nodes
             ),
         });
     }
@@ -755,7 +783,7 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             .as_ref()
             .filter(|_| cfg.rejoin_m > 0.0)
             .and_then(|f| Some((f, rejoin_node(f, &obs.object, cfg)?, cfg.rejoin_max_nodes)));
-        let Some((plan, planner, with_transit)) = timed_plan(
+        let Some((plan, planner_index, with_transit)) = timed_plan(
             strict,
             &obs,
             &goal,
@@ -826,6 +854,7 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             }
             continue 'replan;
         };
+        let planner = strict[planner_index];
 
         // The plan's object poses: where each step starts, then where the last one ends.
         let nodes: Rc<Vec<Se2<Global, Object>>> = Rc::new(
@@ -1854,10 +1883,9 @@ fn rejoin_node(
 ) -> Option<usize> {
     let nodes = &f.nodes;
     let last = nodes.len().checked_sub(1)?;
+    // The first of equally near poses (`min_by` keeps the first minimum).
     let near = (f.k.min(last)..=last).min_by(|&a, &b| {
-        drift_cost(cfg, object, &nodes[a])
-            .total_cmp(&drift_cost(cfg, object, &nodes[b]))
-            .then(a.cmp(&b))
+        drift_cost(cfg, object, &nodes[a]).total_cmp(&drift_cost(cfg, object, &nodes[b]))
     })?;
     let mut along = 0.0;
     for j in near + 1..last {
@@ -1882,8 +1910,8 @@ fn rejoin_node(
 /// finds none, the planners search toward the goal as without. The time logged runs from
 /// the first attempt, the failed rejoin included.
 #[allow(clippy::too_many_arguments)]
-fn timed_plan<'p>(
-    planners: &[&'p ExpRrtPlanner],
+fn timed_plan(
+    planners: &[&ExpRrtPlanner],
     obs: &exp_core::Observation,
     goal: &Se2<Global, Object>,
     rejoin: Option<(&FollowedPlan, usize, usize)>,
@@ -1891,14 +1919,19 @@ fn timed_plan<'p>(
     rng: &mut DetRng,
     report: &mut ExecutionReport,
     no_way_on: &mut bool,
-) -> Option<(Plan, &'p ExpRrtPlanner, bool)> {
+) -> Option<(Plan, usize, bool)> {
     let started = Instant::now();
     let rejoined = rejoin.and_then(|(f, j, max_nodes)| {
         let mut ignored = false;
-        let (mut plan, planner, with_transit) = plan_with(
+        let tail = &f.plan.steps[j..];
+        // Every planner in order, as for any plan: the wider clearance where it finds a
+        // way back within the limit. (Only the plan's own planner, or only it and the
+        // narrower ones, or only the wider ones, were each measured worse on the
+        // benchmark: `ExecuteConfig::rejoin_max_nodes`.)
+        let (mut plan, index, with_transit) = plan_with(
             planners,
             obs,
-            &f.nodes[j],
+            &tail.first()?.object_start,
             Some(max_nodes),
             transit_required,
             rng,
@@ -1906,18 +1939,21 @@ fn timed_plan<'p>(
         )
         .ok()?;
         tracing::debug!(node = j, of = f.nodes.len(), "rejoined the plan");
-        plan.steps.extend_from_slice(&f.plan.steps[j..]);
-        Some((plan, planner, with_transit, true))
+        let junction = plan.steps.len();
+        plan.steps.extend_from_slice(tail);
+        // Its transit came from where the plan's own previous push left the robot.
+        plan.steps[junction].transit.clear();
+        Some((plan, index, with_transit, true))
     });
     let planned = match rejoined {
         Some(found) => Ok(found),
         None => plan_with(planners, obs, goal, None, transit_required, rng, no_way_on)
-            .map(|(plan, planner, with_transit)| (plan, planner, with_transit, false)),
+            .map(|(plan, index, with_transit)| (plan, index, with_transit, false)),
     };
     let ms = started.elapsed().as_secs_f64() * 1e3;
     report.plan_time_ms_total += ms;
     match planned {
-        Ok((plan, planner, with_transit, rejoined)) => {
+        Ok((plan, index, with_transit, rejoined)) => {
             report.rejoins += usize::from(rejoined);
             report.events.push(Event::Planned {
                 time_secs: obs.time_secs,
@@ -1927,7 +1963,7 @@ fn timed_plan<'p>(
                 rejoined,
             });
             report.plans.push(plan.clone());
-            Some((plan, planner, with_transit))
+            Some((plan, index, with_transit))
         }
         Err(reason) => {
             report.failure = Some(Failure::NoPlan { reason });
@@ -1939,15 +1975,15 @@ fn timed_plan<'p>(
 /// The planners tried in order toward `goal` (with at most `max_nodes` nodes each, if
 /// given): the first plan found, with its planner and whether it includes the robot's
 /// first transit; or the last planner's error.
-fn plan_with<'p>(
-    planners: &[&'p ExpRrtPlanner],
+fn plan_with(
+    planners: &[&ExpRrtPlanner],
     obs: &exp_core::Observation,
     goal: &Se2<Global, Object>,
     max_nodes: Option<usize>,
     transit_required: bool,
     rng: &mut DetRng,
     no_way_on: &mut bool,
-) -> std::result::Result<(Plan, &'p ExpRrtPlanner, bool), String> {
+) -> std::result::Result<(Plan, usize, bool), String> {
     let mut last_error = None;
     for (index, planner) in planners.iter().enumerate() {
         *no_way_on = false;
@@ -1992,7 +2028,7 @@ fn plan_with<'p>(
             "plan attempt"
         );
         match planned {
-            Ok(plan) => return Ok((plan, planner, with_transit)),
+            Ok(plan) => return Ok((plan, index, with_transit)),
             Err(e) => {
                 // Only a search without the robot's first transit: one blocked by that
                 // transit alone is no reason to loosen the checks.

@@ -150,6 +150,7 @@ fn differs(a: &TrialResult, b: &TrialResult) -> bool {
     a.success != b.success
         || a.pushes != b.pushes
         || a.tracking_pushes != b.tracking_pushes
+        || a.rejoins != b.rejoins
         || a.guarded_pushes != b.guarded_pushes
         || a.replans != b.replans
         || a.replan_reasons != b.replan_reasons

@@ -1104,7 +1104,8 @@ impl ExpRrtPlanner {
     }
 
     /// [`ExpRrtPlanner::plan`] with a smaller tree: at most `max_nodes` nodes (and 20
-    /// iterations per node), or the configuration's limits where those are lower. For a
+    /// iterations per node), or the configuration's limits where those are lower (a
+    /// larger `max_nodes` plans as [`ExpRrtPlanner::plan`] does). For a
     /// search expected to be short that should give up quickly when it is not, such as
     /// the way back onto a plan being followed.
     pub fn plan_within(
@@ -1121,7 +1122,8 @@ impl ExpRrtPlanner {
 
     /// [`ExpRrtPlanner::plan_detailed`]; with `transit_precheck` false, every candidate's
     /// push is checked before a transit known to fail rejects it (the tests compare the
-    /// two).
+    /// two); with `node_limit`, at most that many nodes (see
+    /// [`ExpRrtPlanner::plan_within`]).
     // One linear story: validate, search, assemble the steps; splitting it would only move
     // the shared locals into a struct.
     #[allow(clippy::too_many_lines)]
@@ -1196,7 +1198,9 @@ impl ExpRrtPlanner {
             .config
             .max_iterations
             .unwrap_or(self.config.max_nodes as u64 * 20);
-        let max_iterations = if node_limit.is_some() {
+        // A tighter node limit brings its own iteration limit (20 per node); a looser one
+        // leaves the configuration's.
+        let max_iterations = if max_nodes < self.config.max_nodes {
             max_iterations.min(max_nodes as u64 * 20)
         } else {
             max_iterations

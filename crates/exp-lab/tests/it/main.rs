@@ -716,13 +716,32 @@ fn a_replan_rejoins_the_plan_it_leaves_unless_turned_off() {
         let out = run(&spec, &mut lib, &room, start, goal, &opts).unwrap();
         let plans = &out.report.plans;
         assert!(plans.len() > 1, "rejoin {rejoin_m}: no re-plan to look at");
+        let tol_m = opts.execute.goal_tolerance_m;
+        let tol_rad = opts.execute.goal_tolerance_rad;
         let found = plans
             .windows(2)
             .filter(|w| {
                 let (before, after) = (&w[0].steps, &w[1].steps);
                 (1..before.len()).any(|j| {
                     let tail = &before[j..];
-                    after.len() > tail.len() && after.ends_with(tail)
+                    let Some(prefix) = after.len().checked_sub(tail.len()) else {
+                        return false;
+                    };
+                    let joined = &after[prefix..];
+                    // The steps of the plan before from step j on (the first without its
+                    // transit, which came from where that plan's previous push left the
+                    // robot), after pushes of its own, if any, that end within the goal
+                    // tolerance of where step j starts.
+                    joined[0].experience == tail[0].experience
+                        && joined[0].object_start == tail[0].object_start
+                        && joined[0].robot_path == tail[0].robot_path
+                        && joined[0].transit.is_empty()
+                        && joined[1..] == tail[1..]
+                        && after[..prefix].last().is_none_or(|s| {
+                            let end = s.expected.mean();
+                            end.distance(&tail[0].object_start) <= tol_m + 1e-9
+                                && end.angle_to(&tail[0].object_start) <= tol_rad + 1e-9
+                        })
                 })
             })
             .count();
