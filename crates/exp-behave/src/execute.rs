@@ -303,20 +303,14 @@ pub struct ExecuteConfig {
     /// the re-plan searches toward the goal as without. 0 turns it off. Default 1.5.
     ///
     /// A re-plan usually happens a few centimetres to a few decimetres off a plan that is
-    /// still good further on, and a search back onto it is a few metres shorter than one to
-    /// the goal. Measured on the benchmark's 480 runs (seeds 1 and 2; docs/results.md)
-    /// against the same method re-planning from scratch: the same successes (389 against
-    /// 387), the planning time per run a quarter (mean 176 ms against 688 ms on seed 1),
-    /// the median plan about a third as long and the 95th percentile about a seventh; but
-    /// more re-plans per run (13.2 against 10.5 on seed 1, 12.4 against 11.1 on seed 2),
-    /// since the pushes after the junction go where the object already drifted off once,
-    /// and 1 contact in 480 runs against 0 (seed 2, the tray cart in the cafeteria: the
-    /// robot's transit to a push start brushed the cart's corner in the last half metre,
-    /// where a transit may come as close to the object as its end does, and the cart
-    /// rolled 15 cm into a table; a run rejoining changed, not a rejoin's own push). Rejoining
-    /// only after a drift, a stray or a disturbance, with half the goal tolerance, 3 m
-    /// ahead, or only once past the last junction were each measured no better. The
-    /// benchmark's `no-rejoin` variant turns it off.
+    /// still good farther on, and a search back onto it is a few metres shorter than one
+    /// to the goal. Measured on the benchmark (seed 1, 240 runs; docs/results.md has seed
+    /// 2 and the side-by-side timing) against the same method re-planning from scratch
+    /// (the `no-rejoin` variant): 82.1% success against 81.7%, 0 contacts both, plan time
+    /// p50 4.4 ms against 16.2 ms and p95 58 ms against 467 ms; but more re-plans per run
+    /// (13.5 against 10.5), since the pushes after the junction go where the object
+    /// already drifted off once. Rejoining only after a drift, a stray or a disturbance,
+    /// with half the goal tolerance, or 3 m ahead were each measured no better.
     #[serde(default = "default_rejoin_m")]
     pub rejoin_m: f64,
     /// The largest tree of each search back onto the plan ([`ExecuteConfig::rejoin_m`]),
