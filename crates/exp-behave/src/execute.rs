@@ -306,10 +306,11 @@ pub struct ExecuteConfig {
     /// still good farther on, and a search back onto it is a few metres shorter than one
     /// to the goal. Measured on the benchmark (seed 1, 240 runs; docs/results.md has seed
     /// 2 and the side-by-side timing) against the same method re-planning from scratch
-    /// (the `no-rejoin` variant): 82.1% success against 81.7%, 0 contacts both, plan time
-    /// p50 4.4 ms against 16.2 ms and p95 58 ms against 467 ms; but more re-plans per run
-    /// (13.5 against 10.5), since the pushes after the junction go where the object
-    /// already drifted off once. Rejoining only after a drift, a stray or a disturbance,
+    /// (the `no-rejoin` variant): 82.1% success against 81.7%, 0 contacts both; side by
+    /// side, the median plan a third of the time and the 95th percentile a sixth (9.1 ms
+    /// against 27.2 ms and 121 ms against 697 ms on a busy machine; 4.4 ms and 58 ms
+    /// alone); but more re-plans per run (13.5 against 10.5), since the pushes after the
+    /// junction go where the object already drifted off once. Rejoining only after a drift, a stray or a disturbance,
     /// with half the goal tolerance, or 3 m ahead were each measured no better.
     #[serde(default = "default_rejoin_m")]
     pub rejoin_m: f64,
@@ -773,9 +774,19 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             _ => (planners, None),
         };
         let mut no_way_on = false;
+        // Not after a guarded stop that re-planned: the plan's pushes there are what the
+        // guard just stopped (as with going on after a guarded stop, the world can punish
+        // trusting them again).
+        let after_guard = matches!(
+            report.events.last(),
+            Some(Event::Replan {
+                reason: ReplanReason::Guarded,
+                ..
+            })
+        );
         let rejoin = following
             .as_ref()
-            .filter(|_| cfg.rejoin_m > 0.0)
+            .filter(|_| cfg.rejoin_m > 0.0 && !after_guard)
             .and_then(|f| Some((f, rejoin_node(f, &obs.object, cfg)?, cfg.rejoin_max_nodes)));
         let Some((plan, planner_index, with_transit)) = timed_plan(
             strict,
