@@ -304,14 +304,20 @@ pub struct ExecuteConfig {
     ///
     /// A re-plan usually happens a few centimetres to a few decimetres off a plan that is
     /// still good farther on, and a search back onto it is a few metres shorter than one
-    /// to the goal. Measured on the benchmark (seed 1, 240 runs; docs/results.md has seed
-    /// 2 and the side-by-side timing) against the same method re-planning from scratch
-    /// (the `no-rejoin` variant): 82.1% success against 81.7%, 0 contacts both; side by
-    /// side, the median plan a third of the time and the 95th percentile a sixth (9.1 ms
-    /// against 27.2 ms and 121 ms against 697 ms on a busy machine; 4.4 ms and 58 ms
-    /// alone); but more re-plans per run (13.5 against 10.5), since the pushes after the
-    /// junction go where the object already drifted off once. Rejoining only after a drift, a stray or a disturbance,
-    /// with half the goal tolerance, or 3 m ahead were each measured no better.
+    /// to the goal. There is no rejoin after a re-plan for a guarded stop: the plan's
+    /// pushes there are the ones the guard just stopped (in a world whose pushes slide
+    /// toward a wall unlike their learned outcomes, the re-plan after the stop rejoined
+    /// the plan along the wall and the object coasted into it).
+    ///
+    /// Measured on the benchmark (seed 1, 240 runs; docs/results.md has seed 2) against
+    /// the same method re-planning from scratch (the `no-rejoin` variant): 80.0% success
+    /// against 81.7%, 0 contacts both, but more re-plans per run (12.8 against 10.5),
+    /// since the pushes after the junction go where the object already drifted off once.
+    /// Side by side (with rejoins after guarded stops too), the median plan took a third
+    /// of the time and the 95th percentile a sixth (9.1 ms against 27.2 ms and 121 ms
+    /// against 697 ms on a busy machine). Rejoining only after a drift, a stray or a
+    /// disturbance, with half the goal tolerance, or 3 m ahead were each measured no
+    /// better.
     #[serde(default = "default_rejoin_m")]
     pub rejoin_m: f64,
     /// The largest tree of each search back onto the plan ([`ExecuteConfig::rejoin_m`]),
