@@ -132,6 +132,18 @@ fn the_robot_does_not_start_touching_a_wall() {
     }
 }
 
+/// A corridor 1.1 m wide, with the chair's start and goal 7 m apart along it: the chair
+/// (0.66 m) has 22 cm either side, and pushes that would graze a wall are common.
+fn corridor() -> (Map, Se2<Global, Object>, Se2<Global, Object>) {
+    let room = map(
+        "[[obstacles]]\nkind = \"box\"\ncenter = [5.0, 1.225]\nsize = [10.0, 2.45]\n\
+         [[obstacles]]\nkind = \"box\"\ncenter = [5.0, 4.775]\nsize = [10.0, 2.45]\n",
+    );
+    let start = Se2::new(1.5, 3.0, 0.0).unwrap();
+    let goal = Se2::new(8.5, 3.0, 0.0).unwrap();
+    (room, start, goal)
+}
+
 /// Every push an execution makes, the plan's own or one chosen by plan tracking, is
 /// collision-free by the planner's checks from where the object really was when it started
 /// (the bare footprint's checks, which every padded planner of the run implies); without
@@ -141,14 +153,7 @@ fn every_executed_push_is_safe_from_where_the_object_really_was() {
     use exp_behave::execute::Event;
     use exp_lab::run::{RunOptions, run};
     let (spec, library) = small_chair_library();
-    // A corridor 1.1 m wide: the chair (0.66 m) has 22 cm either side, and pushes that
-    // would graze a wall are common.
-    let room = map(
-        "[[obstacles]]\nkind = \"box\"\ncenter = [5.0, 1.225]\nsize = [10.0, 2.45]\n\
-         [[obstacles]]\nkind = \"box\"\ncenter = [5.0, 4.775]\nsize = [10.0, 2.45]\n",
-    );
-    let start: Se2<Global, Object> = Se2::new(1.5, 3.0, 0.0).unwrap();
-    let goal: Se2<Global, Object> = Se2::new(8.5, 3.0, 0.0).unwrap();
+    let (room, start, goal) = corridor();
     for track in [true, false] {
         let mut opts = RunOptions {
             seed: 7,
@@ -699,12 +704,7 @@ fn every_push_reports_where_the_robot_started_it() {
 fn a_replan_rejoins_the_plan_it_leaves_unless_turned_off() {
     use exp_lab::run::{RunOptions, run};
     let (spec, library) = small_chair_library();
-    let room = map(
-        "[[obstacles]]\nkind = \"box\"\ncenter = [5.0, 1.225]\nsize = [10.0, 2.45]\n\
-         [[obstacles]]\nkind = \"box\"\ncenter = [5.0, 4.775]\nsize = [10.0, 2.45]\n",
-    );
-    let start: Se2<Global, Object> = Se2::new(1.5, 3.0, 0.0).unwrap();
-    let goal: Se2<Global, Object> = Se2::new(8.5, 3.0, 0.0).unwrap();
+    let (room, start, goal) = corridor();
     // The plans of a run that end with a later part of the plan before them.
     let rejoined = |rejoin_m: f64| {
         let mut opts = RunOptions {
