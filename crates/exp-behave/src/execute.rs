@@ -6,8 +6,9 @@
 //! nearest the plan's next pose, see [`ExecuteConfig::track`]), travel to its start (a
 //! transit planned around the object where it actually is, to a staging pose
 //! [`ExecuteConfig::approach_m`] behind the start, then a slow straight drive in, checked
-//! along its length; where that line is blocked, a transit to the start itself), replay
-//! the experience's commands open loop, let the object settle, observe.
+//! along its length; where that line is blocked, a shorter one, and where all are, a
+//! transit to the start itself, slowly over its last half metre), replay the experience's
+//! commands open loop, let the object settle, observe.
 //! Tests follow every push. The push itself: is the observed pose inside the push's
 //! learned outcome distribution, placed where the object really started (squared Mahalanobis
 //! distance within a chi-square bound with 3 degrees of freedom)? And the plan: has the
@@ -42,6 +43,7 @@ use exp_core::rng::DetRng;
 use exp_core::{
     Action, Global, Library, Object, PoseGaussian, Robot, Se2, Stationary, World, wrap_angle,
 };
+use exp_rrt::transit::TRANSIT_END_ZONE_M;
 use exp_rrt::{ExpRrtPlanner, Plan};
 use serde::{Deserialize, Serialize};
 
@@ -129,11 +131,16 @@ pub struct ExecuteConfig {
     pub backoff_m: f64,
     /// The robot's straight final approach to each push start, metres: its transit ends this
     /// far behind the start pose when the straight line from there to the start is free
-    /// (every pose along it, 1 cm apart, passes the robot checks). Default 0.25.
+    /// (every pose along it, 1 cm apart, passes the robot checks). Where it is not, the
+    /// longest free one 2.5 cm, 5 cm, ... shorter whose start keeps the robot's bounding
+    /// disc the transit's clearance from the object; where none is, the transit goes to the
+    /// start itself, its last half metre ([`exp_rrt::transit::TRANSIT_END_ZONE_M`]) at
+    /// [`ExecuteConfig::approach_speed`]. Default 0.25; 0 turns the drive-in off.
     pub approach_m: f64,
-    /// Speed limit of that straight final approach, m/s. Default 0.1: the pose controller
-    /// lags the robot's acceleration limit, and arriving at 0.5 m/s overshoots the 3 cm gap
-    /// to the object and sets a free-rolling cart moving before the push has begun.
+    /// Speed limit of that straight final approach (and of a transit's last half metre to a
+    /// push start without one), m/s. Default 0.1: the pose controller lags the robot's
+    /// acceleration limit, and arriving at 0.5 m/s overshoots the 3 cm gap to the object and
+    /// sets a free-rolling cart moving before the push has begun.
     pub approach_speed: f64,
     /// The object counts as disturbed by a transit when it moved more than this, metres.
     /// Default 0.03. With monitoring on, a transit stops as soon as the object has been
@@ -691,6 +698,15 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             ),
         });
     }
+    if !(cfg.approach_m.is_finite() && cfg.approach_m >= 0.0) {
+        return Err(Error::Config {
+            reason: format!(
+                "approach_m must be a finite non-negative number (0 turns the drive-in off), \
+                 got {}",
+                cfg.approach_m
+            ),
+        });
+    }
     if !(cfg.rejoin_m.is_finite() && cfg.rejoin_m >= 0.0) {
         return Err(Error::Config {
             reason: format!(
@@ -1063,39 +1079,16 @@ fn push_once<W: World, O: Observer + ?Sized>(
     // Travel to a staging pose behind the push start, clear of the object, then drive
     // straight in along the push's own line where that line is clear: a transit that ends
     // in contact range would otherwise be allowed to graze the object all the way.
-    let staging: Se2<Global, Robot> =
-        push_start * Se2::<Robot, Robot>::new_unchecked(-cfg.approach_m, 0.0, 0.0);
-    // Checked with the bare footprint: a padded planner's object, grown by up to 15 cm,
-    // would block every drive-in to a start 3 cm from the real one.
-    let via_staging =
-        cfg.approach_m > 0.0 && drive_in_clear(bare, &staging, &push_start, &now.object);
-    // The transit ends at the staging pose, stopped and aligned; then a straight drive in.
-    let mut legs: Vec<Vec<Se2<Global, Robot>>> = Vec::with_capacity(2);
-    if let Some(p) = via_staging
-        .then(|| planner.plan_transit(&now.robot, &staging, &now.object, rng))
-        .flatten()
-    {
-        legs.push(p);
-        legs.push(vec![staging, push_start]);
-    }
-    if legs.is_empty() {
-        let Some(p) = planner.plan_transit(&now.robot, &push_start, &now.object, rng) else {
-            tracing::info!("no transit to the push start");
-            return Ok(PushOutcome::NoTransit);
-        };
-        legs.push(p);
-    }
+    let Some((legs, drive_in)) = transit_legs(planner, bare, &now, &push_start, cfg, rng) else {
+        tracing::info!("no transit to the push start");
+        return Ok(PushOutcome::NoTransit);
+    };
     let approach = DriveConfig {
         max_speed: cfg.approach_speed.min(cfg.drive.max_speed),
         ..cfg.drive
     };
-    for (i, leg) in legs.iter().enumerate() {
-        // The straight drive-in after the staging pose goes slowly.
-        let drive = if via_staging && i == 1 {
-            &approach
-        } else {
-            &cfg.drive
-        };
+    for (i, (leg, slow)) in legs.iter().enumerate() {
+        let drive = if *slow { &approach } else { &cfg.drive };
         tracing::debug!(
             leg = i,
             time_secs = world.observe().time_secs,
@@ -1138,7 +1131,6 @@ fn push_once<W: World, O: Observer + ?Sized>(
             return Ok(PushOutcome::TransitFailed);
         }
     }
-    let drive_in = legs.len() == 2;
     let arrived = world.observe();
     let start = arrived.object;
     // Where the robot stands against where the push starts, placed on the object where it
@@ -1172,6 +1164,136 @@ fn push_once<W: World, O: Observer + ?Sized>(
         robot_start_error,
         drive_in,
     }))
+}
+
+/// A robot path: poses to pass through, in order.
+type RobotPath = Vec<Se2<Global, Robot>>;
+
+/// The legs of the robot's way to `push_start` from where `now` has it, each with whether
+/// it goes at the approach's speed, and whether the way ends with a drive-in (see
+/// [`push_once`] and [`staging_pose`]). `None` where no transit is found.
+fn transit_legs(
+    planner: &ExpRrtPlanner,
+    bare: &ExpRrtPlanner,
+    now: &exp_core::Observation,
+    push_start: &Se2<Global, Robot>,
+    cfg: &ExecuteConfig,
+    rng: &mut DetRng,
+) -> Option<(Vec<(RobotPath, bool)>, bool)> {
+    let staging = staging_pose(planner, bare, push_start, &now.object, cfg.approach_m);
+    tracing::debug!(
+        drive_in_m = staging.map(|s| s.distance(push_start)),
+        "the drive-in to the push start"
+    );
+    // The transit ends at the staging pose, stopped and aligned; then a straight drive in,
+    // slowly. Each leg with whether it goes at the approach's speed.
+    let mut legs: Vec<(RobotPath, bool)> = Vec::with_capacity(2);
+    if let Some((staging, p)) = staging.and_then(|staging| {
+        planner
+            .plan_transit(&now.robot, &staging, &now.object, rng)
+            .map(|p| (staging, p))
+    }) {
+        legs.push((p, false));
+        legs.push((vec![staging, *push_start], true));
+    }
+    let drive_in = !legs.is_empty();
+    if !drive_in {
+        let p = planner.plan_transit(&now.robot, push_start, &now.object, rng)?;
+        // The transit may come as close to the object as the push start all through its
+        // last half metre: it goes that part at the approach's speed.
+        let (fast, slow) = cut_into_end_zone(&p, TRANSIT_END_ZONE_M);
+        if fast.len() >= 2 {
+            legs.push((fast, false));
+        }
+        legs.push((slow, true));
+    }
+    Some((legs, drive_in))
+}
+
+/// `leg` cut where it first comes within `radius` of its end: the part before (empty
+/// where the leg starts that near) and the rest, both with the cut pose (at the heading
+/// of the waypoint it heads for, which the robot turns to before the segment anyway).
+fn cut_into_end_zone(leg: &[Se2<Global, Robot>], radius: f64) -> (RobotPath, RobotPath) {
+    let Some(end) = leg.last().map(Se2::position) else {
+        return (Vec::new(), Vec::new());
+    };
+    if (leg[0].position() - end).norm() <= radius {
+        return (Vec::new(), leg.to_vec());
+    }
+    for (i, w) in leg.windows(2).enumerate() {
+        let (a, b) = (w[0].position(), w[1].position());
+        // The first t in [0, 1] with |a + t (b - a) - end| = radius; `a` lies outside.
+        let (d, f) = (b - a, a - end);
+        let (qa, qb, qc) = (
+            d.norm_squared(),
+            2.0 * f.dot(&d),
+            f.norm_squared() - radius * radius,
+        );
+        let disc = qb * qb - 4.0 * qa * qc;
+        if qa <= 0.0 || disc < 0.0 {
+            continue;
+        }
+        let t = (-qb - disc.sqrt()) / (2.0 * qa);
+        if (0.0..=1.0).contains(&t) {
+            let p = a + d * t;
+            let cut = Se2::<Global, Robot>::new_unchecked(p.x, p.y, w[1].theta());
+            let mut before = leg[..=i].to_vec();
+            before.push(cut);
+            let mut rest = vec![cut];
+            rest.extend_from_slice(&leg[i + 1..]);
+            return (before, rest);
+        }
+    }
+    // Not reached: the last waypoint is the end itself.
+    (Vec::new(), leg.to_vec())
+}
+
+/// How much shorter each drive-in tried after a blocked one is, metres (see
+/// [`staging_pose`]).
+const DRIVE_IN_SHORTEN_M: f64 = 0.025;
+
+/// The staging pose of the drive-in to `push_start` with the object at `object`:
+/// `approach_m` behind the start where the straight line in from there is clear
+/// ([`drive_in_clear`]); where it is not, the longest clear one of those
+/// [`DRIVE_IN_SHORTEN_M`], twice that, ... shorter whose pose keeps the robot's bounding
+/// disc `planner`'s transit clearance from the object
+/// ([`ExpRrtPlanner::robot_clear_of_object`]). `None` where there is none, or `approach_m`
+/// is not positive. The drive-in is checked with `bare`'s footprint: a padded planner's
+/// object, grown by up to 15 cm, would block every drive-in to a start 3 cm from the real
+/// one.
+///
+/// Without a drive-in the transit goes to the push start itself, and may come as close to
+/// the object as the start all through its last half metre
+/// ([`exp_rrt::transit::TRANSIT_END_ZONE_M`]): in a benchmark run (seed 2, at full speed
+/// then) a chair 1.4 cm inside the clearance behind the full staging pose sent the robot
+/// that way along a tray cart's corner, and the cart rolled 15 cm into a table. A shorter
+/// staging pose must keep the transit's clearance, or the transit to it may come as close
+/// to the object as it is: for the default square robot, whose bounding disc reaches
+/// 0.1 m past its front, a staging pose less than about 0.15 m behind a push start.
+fn staging_pose(
+    planner: &ExpRrtPlanner,
+    bare: &ExpRrtPlanner,
+    push_start: &Se2<Global, Robot>,
+    object: &Se2<Global, Object>,
+    approach_m: f64,
+) -> Option<Se2<Global, Robot>> {
+    if !(approach_m.is_finite() && approach_m > 0.0) {
+        return None;
+    }
+    let behind = |d: f64| *push_start * Se2::<Robot, Robot>::new_unchecked(-d, 0.0, 0.0);
+    let full = behind(approach_m);
+    if drive_in_clear(bare, &full, push_start, object) {
+        return Some(full);
+    }
+    // A shorter line in is part of a longer one: the first clear one is the longest.
+    // (At most 10 m of tries: approaches are a few decimetres.)
+    let tries = (approach_m / DRIVE_IN_SHORTEN_M).ceil().min(400.0) as u32;
+    (1..tries)
+        .map(|j| approach_m - DRIVE_IN_SHORTEN_M * f64::from(j))
+        .filter(|&d| d > 1e-9)
+        .map(behind)
+        .filter(|staging| planner.robot_clear_of_object(staging, object))
+        .find(|staging| drive_in_clear(bare, staging, push_start, object))
 }
 
 /// How far apart the drive-in's poses are checked, metres (see [`drive_in_clear`]).
@@ -2255,6 +2377,47 @@ mod tests {
     }
 
     proptest::proptest! {
+        /// A transit cut at its end zone: the two parts are the leg, in order, joined at the
+        /// cut; the part before stays outside the zone (checked every centimetre) and the
+        /// cut is on its edge; a leg that starts inside is all slow.
+        #[test]
+        fn a_transit_is_cut_where_it_first_enters_its_end_zone(
+            points in proptest::collection::vec((0.0f64..3.0, 0.0f64..3.0, -3.0f64..3.0), 2..7),
+            radius in 0.05f64..1.5,
+        ) {
+            let leg: Vec<Se2<Global, Robot>> = points
+                .iter()
+                .map(|&(x, y, t)| Se2::new_unchecked(x, y, t))
+                .collect();
+            let end = leg.last().unwrap().position();
+            let (before, rest) = cut_into_end_zone(&leg, radius);
+            let outside = |p: &Se2<Global, Robot>| (p.position() - end).norm();
+            if outside(&leg[0]) <= radius {
+                proptest::prop_assert!(before.is_empty());
+                proptest::prop_assert_eq!(&rest, &leg);
+                return Ok(());
+            }
+            proptest::prop_assert!(before.len() >= 2 && !rest.is_empty());
+            let cut = *before.last().unwrap();
+            proptest::prop_assert_eq!(rest[0], cut);
+            proptest::prop_assert!((outside(&cut) - radius).abs() < 1e-9, "{}", outside(&cut));
+            // Joined without the cut, the leg's waypoints.
+            let joined: Vec<_> = before[..before.len() - 1]
+                .iter()
+                .chain(&rest[1..])
+                .copied()
+                .collect();
+            proptest::prop_assert_eq!(&joined, &leg);
+            for w in before.windows(2) {
+                let n = (w[0].distance(&w[1]) / 0.01).ceil().max(1.0) as usize;
+                for j in 0..n {
+                    let (a, b) = (w[0].position(), w[1].position());
+                    let p = a + (b - a) * (j as f64 / n as f64);
+                    proptest::prop_assert!((p - end).norm() >= radius - 1e-9);
+                }
+            }
+        }
+
         /// Off the plan, tracking chooses exactly what a brute-force search over the whole
         /// library would: of the pushes collision-free from where the object is, one whose
         /// mean outcome lands nearest the target, within the drift bound, or none.
@@ -2394,6 +2557,116 @@ mod tests {
         assert!(posted.check_robot_pose(&staging, &object).is_ok());
         assert!(posted.check_robot_pose(&push_start, &object).is_ok());
         assert!(!drive_in_clear(&posted, &staging, &push_start, &object));
+    }
+
+    /// Where a post stands behind the full staging pose, the drive-in starts from the
+    /// longest shorter one that is clear, and that keeps the transit's clearance from the
+    /// object; none where no such one is clear, nor with an approach of 0.
+    #[test]
+    fn a_blocked_drive_in_is_shortened_while_it_keeps_the_transit_clearance() {
+        // The robot (a 0.25 m disc) just behind the object (a 0.66 m square), facing it.
+        let object = pose(3.0, 3.0, 0.0);
+        let push_start = Se2::<Global, Robot>::new_unchecked(3.0 - 0.33 - 0.25 - 0.005, 3.0, 0.0);
+        // A 1 cm post on the push's line, its near edge `edge` behind the push start.
+        let posted = |edge: f64| {
+            kinematic_planner(&format!(
+                "[[obstacles]]\nkind = \"circle\"\ncenter = [{}, 3.0]\nradius = 0.01\n",
+                push_start.x() - edge - 0.01
+            ))
+        };
+        // How far behind the push start the drive-in starts.
+        let drive_in = |planner: &ExpRrtPlanner, approach_m: f64| {
+            staging_pose(planner, planner, &push_start, &object, approach_m)
+                .map(|s| push_start.x() - s.x())
+        };
+        let near = |a: Option<f64>, b: f64| a.is_some_and(|a| (a - b).abs() < 1e-9);
+        let open = kinematic_planner("");
+        assert!(near(drive_in(&open, 0.25), 0.25));
+        // The robot's disc reaches 0.25 m behind where it stands: with a post 0.44 m
+        // behind the push start, 0.19 m is left, and 0.175 m is the longest of the tries.
+        assert!(near(drive_in(&posted(0.44), 0.25), 0.175));
+        assert!(near(drive_in(&posted(0.37), 0.25), 0.1));
+        // 0.04 m left: a drive-in of 0.025 m is clear of the post, but its start is 3 cm
+        // from the object, closer than the transit's 5 cm.
+        let cramped = posted(0.29);
+        assert!(!cramped.robot_clear_of_object(
+            &(push_start * Se2::<Robot, Robot>::new_unchecked(-0.025, 0.0, 0.0)),
+            &object
+        ));
+        assert_eq!(drive_in(&cramped, 0.25), None);
+        assert_eq!(drive_in(&open, 0.0), None);
+    }
+
+    /// Where no drive-in is clear, the robot travels to the push start itself, at the
+    /// transit's speed until it comes within [`TRANSIT_END_ZONE_M`] of the start and at the
+    /// approach's speed from there; with a drive-in, the transit ends at the staging pose,
+    /// and only the drive-in is slow.
+    #[test]
+    fn a_transit_without_a_drive_in_goes_its_last_half_metre_slowly() {
+        let object = pose(3.0, 3.0, 0.0);
+        let push_start = Se2::<Global, Robot>::new_unchecked(3.0 - 0.33 - 0.25 - 0.005, 3.0, 0.0);
+        let cfg = ExecuteConfig::default();
+        // The robot's speed at each tick, with its distance from the push start.
+        let travel = |planner: &ExpRrtPlanner| {
+            let mut world = Sliding {
+                t: 0.0,
+                robot: Se2::new_unchecked(1.0, 5.0, 0.0),
+                object,
+                cmd: Action::stop(),
+                velocity: [0.0, 0.0],
+                until_secs: 0.0,
+                lag: None,
+            };
+            let dt = cfg.drive.dt_secs;
+            let pushing = vec![Action::new(0.01, 0.0, 0.0).unwrap(); 3];
+            let seq =
+                exp_core::Sequence::record(dt, &[push_start; 3], &pushing, &[object; 3]).unwrap();
+            let mut ticks = Vec::new();
+            let mut log = |o: &exp_core::Observation, a: &Action| {
+                ticks.push((o.robot.distance(&push_start), a.vx.hypot(a.vy)));
+            };
+            let outcome = push_once(
+                &mut world,
+                planner,
+                planner,
+                0,
+                &seq,
+                &cfg,
+                &mut exp_core::rng::rng_from_seed(5),
+                &mut log,
+            )
+            .unwrap();
+            (outcome, ticks)
+        };
+        let slow = cfg.approach_speed + 1e-9;
+        // A 1 cm post 0.29 m behind the push start: no drive-in keeps the clearance.
+        let cramped = kinematic_planner(&format!(
+            "[[obstacles]]\nkind = \"circle\"\ncenter = [{}, 3.0]\nradius = 0.01\n",
+            push_start.x() - 0.3
+        ));
+        let (outcome, ticks) = travel(&cramped);
+        if let PushOutcome::Pushed(p) = &outcome {
+            assert!(!p.drive_in);
+        }
+        let arrived = ticks.iter().position(|(d, _)| *d < 0.02).expect("arrived");
+        let (near, far): (Vec<_>, Vec<_>) = ticks[..arrived]
+            .iter()
+            .partition(|(d, _)| *d < TRANSIT_END_ZONE_M - 0.01);
+        assert!(
+            !near.is_empty() && near.iter().all(|(_, v)| *v <= slow),
+            "{near:?}"
+        );
+        assert!(far.iter().any(|(_, v)| *v > 2.0 * slow));
+        // Without the post the transit ends 0.25 m behind: faster until there.
+        let (outcome, ticks) = travel(&kinematic_planner(""));
+        if let PushOutcome::Pushed(p) = &outcome {
+            assert!(p.drive_in);
+        }
+        assert!(
+            ticks
+                .iter()
+                .any(|(d, v)| *d > 0.26 && *d < TRANSIT_END_ZONE_M && *v > 2.0 * slow)
+        );
     }
 
     /// The drive-in keeps the robot the pushes' clearance from the furniture: a post 1 cm
