@@ -35,6 +35,40 @@ pub struct DriveConfig {
     /// driving (no heading differs by more than pi).
     #[serde(default = "default_turn_in_place")]
     pub turn_in_place_rad: f64,
+    /// A disc to drive through slowly (default none): see [`DriveConfig::speed_limit_at`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slow_zone: Option<SlowZone>,
+}
+
+/// A disc the robot drives through slowly ([`DriveConfig::slow_zone`]): execution puts one
+/// round the end of a transit that may come closer to the object there than elsewhere.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SlowZone {
+    /// The disc's centre (global frame), metres.
+    pub center: [f64; 2],
+    /// Its radius, metres.
+    pub radius_m: f64,
+    /// The translational speed limit with the robot's origin inside, m/s.
+    pub max_speed: f64,
+}
+
+impl DriveConfig {
+    /// The translational speed limit with the robot at `robot`: [`DriveConfig::max_speed`],
+    /// or within [`DriveConfig::slow_zone`] the zone's limit, where lower. Outside the
+    /// zone the limit rises from the zone's by [`DriveConfig::gain`] times the distance to
+    /// it, so that the robot has slowed down as it enters (at the default gain of 2.5/s, it
+    /// starts slowing 16 cm before the zone from 0.5 m/s to 0.1 m/s; at exp-sim's 1 m/s^2
+    /// it needs 12 cm).
+    #[must_use]
+    pub fn speed_limit_at(&self, robot: &Se2<Global, Robot>) -> f64 {
+        let Some(zone) = &self.slow_zone else {
+            return self.max_speed;
+        };
+        let [cx, cy] = zone.center;
+        let outside = ((robot.x() - cx).hypot(robot.y() - cy) - zone.radius_m).max(0.0);
+        self.max_speed
+            .min(zone.max_speed + self.gain.max(0.0) * outside)
+    }
 }
 
 fn default_turn_in_place() -> f64 {
@@ -53,6 +87,7 @@ impl Default for DriveConfig {
             waypoint_tol_m: 0.01,
             timeout_secs: 30.0,
             turn_in_place_rad: default_turn_in_place(),
+            slow_zone: None,
         }
     }
 }
@@ -157,7 +192,8 @@ pub fn stop_robot<W: World, O: Observer + ?Sized>(
 }
 
 /// The command that moves the robot from `robot` toward `target`: proportional in the
-/// robot's own frame, saturated to the limits.
+/// robot's own frame, saturated to the limits (the speed limit where the robot is:
+/// [`DriveConfig::speed_limit_at`]).
 #[must_use]
 pub fn pose_command(
     robot: &Se2<Global, Robot>,
@@ -167,9 +203,10 @@ pub fn pose_command(
     let err = robot.inverse() * *target;
     let (mut vx, mut vy) = (cfg.gain * err.x(), cfg.gain * err.y());
     let speed = vx.hypot(vy);
-    if speed > cfg.max_speed {
-        vx *= cfg.max_speed / speed;
-        vy *= cfg.max_speed / speed;
+    let limit = cfg.speed_limit_at(robot);
+    if speed > limit {
+        vx *= limit / speed;
+        vy *= limit / speed;
     }
     let vtheta = (cfg.gain * err.theta()).clamp(-cfg.max_yaw_rate, cfg.max_yaw_rate);
     Action { vx, vy, vtheta }

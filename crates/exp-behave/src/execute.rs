@@ -7,7 +7,7 @@
 //! transit planned around the object where it actually is, to a staging pose
 //! [`ExecuteConfig::approach_m`] behind the start, then a slow straight drive in, checked
 //! along its length; where that line is blocked, a shorter one, and where all are, a
-//! transit to the start itself, slowly over its last half metre), replay the experience's
+//! transit to the start itself, slowly within half a metre of it), replay the experience's
 //! commands open loop, let the object settle, observe.
 //! Tests follow every push. The push itself: is the observed pose inside the push's
 //! learned outcome distribution, placed where the object really started (squared Mahalanobis
@@ -48,7 +48,7 @@ use exp_rrt::{ExpRrtPlanner, Plan};
 use serde::{Deserialize, Serialize};
 
 use crate::control::{
-    DriveConfig, Followed, Observer, RestConfig, follow_path, follow_path_guarded,
+    DriveConfig, Followed, Observer, RestConfig, SlowZone, follow_path, follow_path_guarded,
     follow_path_leaving, settle, step, stop_robot,
 };
 use crate::error::{Error, Result};
@@ -134,11 +134,14 @@ pub struct ExecuteConfig {
     /// (every pose along it, 1 cm apart, passes the robot checks). Where it is not, the
     /// longest free one 2.5 cm, 5 cm, ... shorter whose start keeps the robot's bounding
     /// disc the transit's clearance from the object; where none is, the transit goes to the
-    /// start itself, its last half metre ([`exp_rrt::transit::TRANSIT_END_ZONE_M`]) at
-    /// [`ExecuteConfig::approach_speed`]. Default 0.25; 0 turns the drive-in off.
+    /// start itself. A transit that ends closer to the object than that clearance (there,
+    /// or at a staging pose that close) drives at [`ExecuteConfig::approach_speed`] within
+    /// [`exp_rrt::transit::TRANSIT_END_ZONE_M`] (0.5 m) of its end, where it may come as
+    /// close to the object as its end ([`crate::control::DriveConfig::slow_zone`]).
+    /// Default 0.25; 0 turns the drive-in off.
     pub approach_m: f64,
-    /// Speed limit of that straight final approach (and of a transit's last half metre to a
-    /// push start without one), m/s. Default 0.1: the pose controller lags the robot's
+    /// Speed limit of that straight final approach (and of a transit near an end that
+    /// close to the object), m/s. Default 0.1: the pose controller lags the robot's
     /// acceleration limit, and arriving at 0.5 m/s overshoots the 3 cm gap to the object and
     /// sets a free-rolling cart moving before the push has begun.
     pub approach_speed: f64,
@@ -707,6 +710,14 @@ pub fn execute<W: World, O: Observer + ?Sized>(
             ),
         });
     }
+    if !(cfg.approach_speed.is_finite() && cfg.approach_speed > 0.0) {
+        return Err(Error::Config {
+            reason: format!(
+                "approach_speed must be a finite positive speed, got {}",
+                cfg.approach_speed
+            ),
+        });
+    }
     if !(cfg.rejoin_m.is_finite() && cfg.rejoin_m >= 0.0) {
         return Err(Error::Config {
             reason: format!(
@@ -1083,12 +1094,7 @@ fn push_once<W: World, O: Observer + ?Sized>(
         tracing::info!("no transit to the push start");
         return Ok(PushOutcome::NoTransit);
     };
-    let approach = DriveConfig {
-        max_speed: cfg.approach_speed.min(cfg.drive.max_speed),
-        ..cfg.drive
-    };
-    for (i, (leg, slow)) in legs.iter().enumerate() {
-        let drive = if *slow { &approach } else { &cfg.drive };
+    for (i, Leg { path: leg, drive }) in legs.iter().enumerate() {
         tracing::debug!(
             leg = i,
             time_secs = world.observe().time_secs,
@@ -1145,7 +1151,7 @@ fn push_once<W: World, O: Observer + ?Sized>(
         tracing::info!(
             moved_m = start.distance(&now.object),
             turned_rad = start.angle_to(&now.object),
-            legs = legs.len(),
+            drive_in,
             "the object moved during the transit"
         );
         return Ok(PushOutcome::Disturbed);
@@ -1166,12 +1172,22 @@ fn push_once<W: World, O: Observer + ?Sized>(
     }))
 }
 
-/// A robot path: poses to pass through, in order.
-type RobotPath = Vec<Se2<Global, Robot>>;
+/// One leg of the robot's way to a push start.
+struct Leg {
+    /// The poses to pass through, from where the robot stands.
+    path: Vec<Se2<Global, Robot>>,
+    /// How to drive it.
+    drive: DriveConfig,
+}
 
-/// The legs of the robot's way to `push_start` from where `now` has it, each with whether
-/// it goes at the approach's speed, and whether the way ends with a drive-in (see
-/// [`push_once`] and [`staging_pose`]). `None` where no transit is found.
+/// The robot's way to `push_start` from where `now` has it (see [`push_once`] and
+/// [`staging_pose`]), and whether it ends with a drive-in; `None` where no transit is
+/// found. A transit that ends closer to the object than the transit clearance (at the push
+/// start itself, where there is no drive-in) may come that close within
+/// [`TRANSIT_END_ZONE_M`] of its end: it drives through that zone at
+/// [`ExecuteConfig::approach_speed`] ([`DriveConfig::slow_zone`]). At the transit's speed
+/// it once brushed a tray cart there, and the cart rolled 15 cm into a table (benchmark,
+/// seed 2).
 fn transit_legs(
     planner: &ExpRrtPlanner,
     bare: &ExpRrtPlanner,
@@ -1179,73 +1195,48 @@ fn transit_legs(
     push_start: &Se2<Global, Robot>,
     cfg: &ExecuteConfig,
     rng: &mut DetRng,
-) -> Option<(Vec<(RobotPath, bool)>, bool)> {
-    let staging = staging_pose(planner, bare, push_start, &now.object, cfg.approach_m);
+) -> Option<(Vec<Leg>, bool)> {
+    let approach_speed = cfg.approach_speed.min(cfg.drive.max_speed);
+    let transit = |path: Vec<Se2<Global, Robot>>| {
+        let end = *path.last()?;
+        let slow_zone = (!bare.robot_clear_of_object(&end, &now.object)).then_some(SlowZone {
+            center: [end.x(), end.y()],
+            radius_m: TRANSIT_END_ZONE_M,
+            max_speed: approach_speed,
+        });
+        Some(Leg {
+            path,
+            drive: DriveConfig {
+                slow_zone,
+                ..cfg.drive
+            },
+        })
+    };
+    let staging = staging_pose(bare, push_start, &now.object, cfg.approach_m);
     tracing::debug!(
         drive_in_m = staging.map(|s| s.distance(push_start)),
         "the drive-in to the push start"
     );
     // The transit ends at the staging pose, stopped and aligned; then a straight drive in,
-    // slowly. Each leg with whether it goes at the approach's speed.
-    let mut legs: Vec<(RobotPath, bool)> = Vec::with_capacity(2);
-    if let Some((staging, p)) = staging.and_then(|staging| {
-        planner
+    // slowly.
+    if let Some(staging) = staging
+        && let Some(leg) = planner
             .plan_transit(&now.robot, &staging, &now.object, rng)
-            .map(|p| (staging, p))
-    }) {
-        legs.push((p, false));
-        legs.push((vec![staging, *push_start], true));
+            .and_then(transit)
+    {
+        let drive_in = Leg {
+            path: vec![staging, *push_start],
+            drive: DriveConfig {
+                max_speed: approach_speed,
+                ..cfg.drive
+            },
+        };
+        return Some((vec![leg, drive_in], true));
     }
-    let drive_in = !legs.is_empty();
-    if !drive_in {
-        let p = planner.plan_transit(&now.robot, push_start, &now.object, rng)?;
-        // The transit may come as close to the object as the push start all through its
-        // last half metre: it goes that part at the approach's speed.
-        let (fast, slow) = cut_into_end_zone(&p, TRANSIT_END_ZONE_M);
-        if fast.len() >= 2 {
-            legs.push((fast, false));
-        }
-        legs.push((slow, true));
-    }
-    Some((legs, drive_in))
-}
-
-/// `leg` cut where it first comes within `radius` of its end: the part before (empty
-/// where the leg starts that near) and the rest, both with the cut pose (at the heading
-/// of the waypoint it heads for, which the robot turns to before the segment anyway).
-fn cut_into_end_zone(leg: &[Se2<Global, Robot>], radius: f64) -> (RobotPath, RobotPath) {
-    let Some(end) = leg.last().map(Se2::position) else {
-        return (Vec::new(), Vec::new());
-    };
-    if (leg[0].position() - end).norm() <= radius {
-        return (Vec::new(), leg.to_vec());
-    }
-    for (i, w) in leg.windows(2).enumerate() {
-        let (a, b) = (w[0].position(), w[1].position());
-        // The first t in [0, 1] with |a + t (b - a) - end| = radius; `a` lies outside.
-        let (d, f) = (b - a, a - end);
-        let (qa, qb, qc) = (
-            d.norm_squared(),
-            2.0 * f.dot(&d),
-            f.norm_squared() - radius * radius,
-        );
-        let disc = qb * qb - 4.0 * qa * qc;
-        if qa <= 0.0 || disc < 0.0 {
-            continue;
-        }
-        let t = (-qb - disc.sqrt()) / (2.0 * qa);
-        if (0.0..=1.0).contains(&t) {
-            let p = a + d * t;
-            let cut = Se2::<Global, Robot>::new_unchecked(p.x, p.y, w[1].theta());
-            let mut before = leg[..=i].to_vec();
-            before.push(cut);
-            let mut rest = vec![cut];
-            rest.extend_from_slice(&leg[i + 1..]);
-            return (before, rest);
-        }
-    }
-    // Not reached: the last waypoint is the end itself.
-    (Vec::new(), leg.to_vec())
+    let leg = planner
+        .plan_transit(&now.robot, push_start, &now.object, rng)
+        .and_then(transit)?;
+    Some((vec![leg], false))
 }
 
 /// How much shorter each drive-in tried after a blocked one is, metres (see
@@ -1255,24 +1246,23 @@ const DRIVE_IN_SHORTEN_M: f64 = 0.025;
 /// The staging pose of the drive-in to `push_start` with the object at `object`:
 /// `approach_m` behind the start where the straight line in from there is clear
 /// ([`drive_in_clear`]); where it is not, the longest clear one of those
-/// [`DRIVE_IN_SHORTEN_M`], twice that, ... shorter whose pose keeps the robot's bounding
-/// disc `planner`'s transit clearance from the object
+/// [`DRIVE_IN_SHORTEN_M`], twice that, ... shorter (at most 10 m shorter) whose pose keeps
+/// the robot's bounding disc the transit's clearance from the object
 /// ([`ExpRrtPlanner::robot_clear_of_object`]). `None` where there is none, or `approach_m`
-/// is not positive. The drive-in is checked with `bare`'s footprint: a padded planner's
-/// object, grown by up to 15 cm, would block every drive-in to a start 3 cm from the real
-/// one.
+/// is not positive. Both are checked with `planner`, the bare footprints' planner: a
+/// padded planner's object, grown by up to 15 cm, would block every drive-in to a start
+/// 3 cm from the real one, and the clearance is the real object's.
 ///
 /// Without a drive-in the transit goes to the push start itself, and may come as close to
-/// the object as the start all through its last half metre
-/// ([`exp_rrt::transit::TRANSIT_END_ZONE_M`]): in a benchmark run (seed 2, at full speed
-/// then) a chair 1.4 cm inside the clearance behind the full staging pose sent the robot
-/// that way along a tray cart's corner, and the cart rolled 15 cm into a table. A shorter
-/// staging pose must keep the transit's clearance, or the transit to it may come as close
-/// to the object as it is: for the default square robot, whose bounding disc reaches
-/// 0.1 m past its front, a staging pose less than about 0.15 m behind a push start.
+/// the object as the start within [`TRANSIT_END_ZONE_M`] of it (which [`transit_legs`]
+/// drives through slowly); a chair 1.4 cm inside the clearance behind the full staging
+/// pose was enough for that in a benchmark run (seed 2), where the robot brushed a tray
+/// cart, at the transit's speed then, and the cart rolled 15 cm into a table. A shorter
+/// staging pose keeps the transit's clearance, so that the transit to it does not come
+/// closer: for the default square robot, whose bounding disc reaches 0.1 m past its front,
+/// that is a staging pose at least about 0.12 m behind a push start 3 cm from a flat face.
 fn staging_pose(
     planner: &ExpRrtPlanner,
-    bare: &ExpRrtPlanner,
     push_start: &Se2<Global, Robot>,
     object: &Se2<Global, Object>,
     approach_m: f64,
@@ -1282,18 +1272,17 @@ fn staging_pose(
     }
     let behind = |d: f64| *push_start * Se2::<Robot, Robot>::new_unchecked(-d, 0.0, 0.0);
     let full = behind(approach_m);
-    if drive_in_clear(bare, &full, push_start, object) {
+    if drive_in_clear(planner, &full, push_start, object) {
         return Some(full);
     }
-    // A shorter line in is part of a longer one: the first clear one is the longest.
-    // (At most 10 m of tries: approaches are a few decimetres.)
+    // Tried longest first; approaches are a few decimetres.
     let tries = (approach_m / DRIVE_IN_SHORTEN_M).ceil().min(400.0) as u32;
     (1..tries)
         .map(|j| approach_m - DRIVE_IN_SHORTEN_M * f64::from(j))
         .filter(|&d| d > 1e-9)
         .map(behind)
         .filter(|staging| planner.robot_clear_of_object(staging, object))
-        .find(|staging| drive_in_clear(bare, staging, push_start, object))
+        .find(|staging| drive_in_clear(planner, staging, push_start, object))
 }
 
 /// How far apart the drive-in's poses are checked, metres (see [`drive_in_clear`]).
@@ -1659,6 +1648,7 @@ fn backoff_distance(
 const BACKOFF_MARGIN_M: f64 = 0.03;
 
 /// A push carried out, or stopped short by the guard.
+#[derive(Debug)]
 struct Pushed {
     /// The object's pose when the commands started.
     start: Se2<Global, Object>,
@@ -1673,6 +1663,7 @@ struct Pushed {
 }
 
 /// What [`push_once`] did.
+#[derive(Debug)]
 enum PushOutcome {
     /// The push was carried out, or stopped short by the guard.
     Pushed(Pushed),
@@ -2377,47 +2368,6 @@ mod tests {
     }
 
     proptest::proptest! {
-        /// A transit cut at its end zone: the two parts are the leg, in order, joined at the
-        /// cut; the part before stays outside the zone (checked every centimetre) and the
-        /// cut is on its edge; a leg that starts inside is all slow.
-        #[test]
-        fn a_transit_is_cut_where_it_first_enters_its_end_zone(
-            points in proptest::collection::vec((0.0f64..3.0, 0.0f64..3.0, -3.0f64..3.0), 2..7),
-            radius in 0.05f64..1.5,
-        ) {
-            let leg: Vec<Se2<Global, Robot>> = points
-                .iter()
-                .map(|&(x, y, t)| Se2::new_unchecked(x, y, t))
-                .collect();
-            let end = leg.last().unwrap().position();
-            let (before, rest) = cut_into_end_zone(&leg, radius);
-            let outside = |p: &Se2<Global, Robot>| (p.position() - end).norm();
-            if outside(&leg[0]) <= radius {
-                proptest::prop_assert!(before.is_empty());
-                proptest::prop_assert_eq!(&rest, &leg);
-                return Ok(());
-            }
-            proptest::prop_assert!(before.len() >= 2 && !rest.is_empty());
-            let cut = *before.last().unwrap();
-            proptest::prop_assert_eq!(rest[0], cut);
-            proptest::prop_assert!((outside(&cut) - radius).abs() < 1e-9, "{}", outside(&cut));
-            // Joined without the cut, the leg's waypoints.
-            let joined: Vec<_> = before[..before.len() - 1]
-                .iter()
-                .chain(&rest[1..])
-                .copied()
-                .collect();
-            proptest::prop_assert_eq!(&joined, &leg);
-            for w in before.windows(2) {
-                let n = (w[0].distance(&w[1]) / 0.01).ceil().max(1.0) as usize;
-                for j in 0..n {
-                    let (a, b) = (w[0].position(), w[1].position());
-                    let p = a + (b - a) * (j as f64 / n as f64);
-                    proptest::prop_assert!((p - end).norm() >= radius - 1e-9);
-                }
-            }
-        }
-
         /// Off the plan, tracking chooses exactly what a brute-force search over the whole
         /// library would: of the pushes collision-free from where the object is, one whose
         /// mean outcome lands nearest the target, within the drift bound, or none.
@@ -2576,8 +2526,7 @@ mod tests {
         };
         // How far behind the push start the drive-in starts.
         let drive_in = |planner: &ExpRrtPlanner, approach_m: f64| {
-            staging_pose(planner, planner, &push_start, &object, approach_m)
-                .map(|s| push_start.x() - s.x())
+            staging_pose(planner, &push_start, &object, approach_m).map(|s| push_start.x() - s.x())
         };
         let near = |a: Option<f64>, b: f64| a.is_some_and(|a| (a - b).abs() < 1e-9);
         let open = kinematic_planner("");
@@ -2598,15 +2547,17 @@ mod tests {
     }
 
     /// Where no drive-in is clear, the robot travels to the push start itself, at the
-    /// transit's speed until it comes within [`TRANSIT_END_ZONE_M`] of the start and at the
-    /// approach's speed from there; with a drive-in, the transit ends at the staging pose,
-    /// and only the drive-in is slow.
+    /// transit's speed until it comes near [`TRANSIT_END_ZONE_M`] of the start, and
+    /// within it at the approach's speed, without stopping at its edge; with a drive-in,
+    /// the transit ends at the staging pose clear of the object, and only the drive-in is
+    /// slow. (The speeds are the commanded ones.)
     #[test]
-    fn a_transit_without_a_drive_in_goes_its_last_half_metre_slowly() {
+    fn a_transit_without_a_drive_in_goes_slowly_near_the_push_start() {
         let object = pose(3.0, 3.0, 0.0);
         let push_start = Se2::<Global, Robot>::new_unchecked(3.0 - 0.33 - 0.25 - 0.005, 3.0, 0.0);
         let cfg = ExecuteConfig::default();
-        // The robot's speed at each tick, with its distance from the push start.
+        // The robot's commanded speed at each tick, with its distance from the push start,
+        // and whether it arrived by the drive-in.
         let travel = |planner: &ExpRrtPlanner| {
             let mut world = Sliding {
                 t: 0.0,
@@ -2636,7 +2587,12 @@ mod tests {
                 &mut log,
             )
             .unwrap();
-            (outcome, ticks)
+            let PushOutcome::Pushed(pushed) = outcome else {
+                panic!("{outcome:?}");
+            };
+            let arrived = ticks.iter().position(|(d, _)| *d < 0.02).expect("arrived");
+            ticks.truncate(arrived);
+            (ticks, pushed.drive_in)
         };
         let slow = cfg.approach_speed + 1e-9;
         // A 1 cm post 0.29 m behind the push start: no drive-in keeps the clearance.
@@ -2644,28 +2600,36 @@ mod tests {
             "[[obstacles]]\nkind = \"circle\"\ncenter = [{}, 3.0]\nradius = 0.01\n",
             push_start.x() - 0.3
         ));
-        let (outcome, ticks) = travel(&cramped);
-        if let PushOutcome::Pushed(p) = &outcome {
-            assert!(!p.drive_in);
-        }
-        let arrived = ticks.iter().position(|(d, _)| *d < 0.02).expect("arrived");
-        let (near, far): (Vec<_>, Vec<_>) = ticks[..arrived]
+        let (ticks, drive_in) = travel(&cramped);
+        assert!(!drive_in);
+        let inside: Vec<_> = ticks
             .iter()
-            .partition(|(d, _)| *d < TRANSIT_END_ZONE_M - 0.01);
+            .filter(|(d, _)| *d < TRANSIT_END_ZONE_M)
+            .collect();
         assert!(
-            !near.is_empty() && near.iter().all(|(_, v)| *v <= slow),
-            "{near:?}"
+            inside.len() > 10 && inside.iter().all(|(_, v)| *v <= slow),
+            "{inside:?}"
         );
-        assert!(far.iter().any(|(_, v)| *v > 2.0 * slow));
-        // Without the post the transit ends 0.25 m behind: faster until there.
-        let (outcome, ticks) = travel(&kinematic_planner(""));
-        if let PushOutcome::Pushed(p) = &outcome {
-            assert!(p.drive_in);
-        }
+        assert!(ticks.iter().any(|(_, v)| *v > 2.0 * slow));
+        // From the zone's edge to the start, never stopped on the way.
+        let edge = ticks
+            .iter()
+            .position(|(d, _)| *d < TRANSIT_END_ZONE_M)
+            .unwrap();
+        assert!(
+            ticks[edge..].iter().all(|(_, v)| *v > 0.01),
+            "{:?}",
+            &ticks[edge..]
+        );
+        // Without the post the transit ends 0.25 m behind the start, clear of the object,
+        // and goes at its own speed until it slows into its end there.
+        let (ticks, drive_in) = travel(&kinematic_planner(""));
+        assert!(drive_in);
         assert!(
             ticks
                 .iter()
-                .any(|(d, v)| *d > 0.26 && *d < TRANSIT_END_ZONE_M && *v > 2.0 * slow)
+                .any(|(d, v)| *d > 0.3 && *d < TRANSIT_END_ZONE_M && *v > 2.0 * slow),
+            "{ticks:?}"
         );
     }
 

@@ -34,3 +34,34 @@ fn a_guarded_path_stops_as_soon_as_the_object_moves() {
     let how = follow_path_guarded(&mut world, &path, &cfg, &mut NoObserver, |_| false).unwrap();
     assert_eq!(how, Followed::Reached);
 }
+
+proptest::proptest! {
+    /// The speed limit with a slow zone: the zone's inside it, rising by the gain times
+    /// the distance outside, never above the drive's own limit; without a zone, the
+    /// drive's. The commands obey it.
+    #[test]
+    fn a_slow_zone_limits_the_speed_inside_it_and_ramps_up_outside(
+        x in -3.0f64..3.0, y in -3.0f64..3.0, theta in -3.0f64..3.0,
+        tx in -3.0f64..3.0, ty in -3.0f64..3.0,
+        radius in 0.0f64..1.0, zone_speed in 0.0f64..0.5, gain in 0.1f64..5.0,
+    ) {
+        use exp_behave::control::{SlowZone, pose_command};
+        let robot = Se2::<Global, Robot>::new(x, y, theta).unwrap();
+        let target = Se2::<Global, Robot>::new(tx, ty, 0.0).unwrap();
+        let free = DriveConfig { gain, ..DriveConfig::default() };
+        proptest::prop_assert_eq!(free.speed_limit_at(&robot), free.max_speed);
+        let zoned = DriveConfig {
+            slow_zone: Some(SlowZone { center: [0.5, -0.5], radius_m: radius, max_speed: zone_speed }),
+            ..free
+        };
+        let outside = ((x - 0.5).hypot(y + 0.5) - radius).max(0.0);
+        let expected = free.max_speed.min(zone_speed + gain * outside);
+        let limit = zoned.speed_limit_at(&robot);
+        proptest::prop_assert!((limit - expected).abs() < 1e-12, "{} against {}", limit, expected);
+        if outside == 0.0 {
+            proptest::prop_assert!(limit <= zone_speed + 1e-12);
+        }
+        let cmd = pose_command(&robot, &target, &zoned);
+        proptest::prop_assert!(cmd.vx.hypot(cmd.vy) <= limit + 1e-12);
+    }
+}

@@ -348,7 +348,7 @@ fn the_guard_looks_ahead_twice_the_learned_coast_by_default() {
 
 /// Settings execution cannot work with are refused before anything moves.
 #[test]
-fn a_bad_guard_distance_is_refused() {
+fn bad_guard_and_approach_settings_are_refused() {
     let library = straight_library();
     let map =
         Map::from_toml_str("name = \"open\"\n[bounds]\nmin = [0.0, 0.0]\nmax = [10.0, 4.0]\n")
@@ -385,6 +385,27 @@ fn a_bad_guard_distance_is_refused() {
                 ..ExecuteConfig::default()
             },
             "guard_lookahead_s",
+        ),
+        (
+            ExecuteConfig {
+                approach_m: -0.25,
+                ..ExecuteConfig::default()
+            },
+            "approach_m",
+        ),
+        (
+            ExecuteConfig {
+                approach_speed: 0.0,
+                ..ExecuteConfig::default()
+            },
+            "approach_speed",
+        ),
+        (
+            ExecuteConfig {
+                approach_speed: f64::NAN,
+                ..ExecuteConfig::default()
+            },
+            "approach_speed",
         ),
     ];
     for (cfg, field) in bad {
