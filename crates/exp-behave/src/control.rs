@@ -36,6 +36,8 @@ pub struct DriveConfig {
     #[serde(default = "default_turn_in_place")]
     pub turn_in_place_rad: f64,
     /// A disc to drive through slowly (default none): see [`DriveConfig::speed_limit_at`].
+    /// Execution sets it for each transit (`exp_behave::execute`; one set in
+    /// `ExecuteConfig::drive` is replaced there, and holds for its other motions).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub slow_zone: Option<SlowZone>,
 }
@@ -58,7 +60,8 @@ impl DriveConfig {
     /// zone the limit rises from the zone's by [`DriveConfig::gain`] times the distance to
     /// it, so that the robot has slowed down as it enters (at the default gain of 2.5/s, it
     /// starts slowing 16 cm before the zone from 0.5 m/s to 0.1 m/s; at exp-sim's 1 m/s^2
-    /// it needs 12 cm).
+    /// it needs 12 cm); with a gain of 0 or less the zone's limit holds everywhere. A zone
+    /// whose limit is negative or NaN stops the robot in and near it (the limit is 0).
     #[must_use]
     pub fn speed_limit_at(&self, robot: &Se2<Global, Robot>) -> f64 {
         let Some(zone) = &self.slow_zone else {
@@ -66,8 +69,9 @@ impl DriveConfig {
         };
         let [cx, cy] = zone.center;
         let outside = ((robot.x() - cx).hypot(robot.y() - cy) - zone.radius_m).max(0.0);
-        self.max_speed
-            .min(zone.max_speed + self.gain.max(0.0) * outside)
+        let ramp = zone.max_speed + self.gain.max(0.0) * outside;
+        // A NaN ramp counts as 0: `f64::min` would drop it.
+        self.max_speed.min(if ramp >= 0.0 { ramp } else { 0.0 })
     }
 }
 

@@ -141,7 +141,8 @@ pub struct ExecuteConfig {
     /// Default 0.25; 0 turns the drive-in off.
     pub approach_m: f64,
     /// Speed limit of that straight final approach (and of a transit near an end that
-    /// close to the object), m/s. Default 0.1: the pose controller lags the robot's
+    /// close to the object), m/s; below about 0.035 m/s, a waypoint across that zone can
+    /// take longer than the drive's timeout. Default 0.1: the pose controller lags the robot's
     /// acceleration limit, and arriving at 0.5 m/s overshoots the 3 cm gap to the object and
     /// sets a free-rolling cart moving before the push has begun.
     pub approach_speed: f64,
@@ -1087,9 +1088,9 @@ fn push_once<W: World, O: Observer + ?Sized>(
 ) -> Result<PushOutcome> {
     let now = world.observe();
     let push_start: Se2<Global, Robot> = now.object * sequence.start_robot_in_object();
-    // Travel to a staging pose behind the push start, clear of the object, then drive
-    // straight in along the push's own line where that line is clear: a transit that ends
-    // in contact range would otherwise be allowed to graze the object all the way.
+    // Travel to a staging pose behind the push start, then drive straight in along the
+    // push's own line where that line is clear: a transit that ends in contact range may
+    // come that close to the object within half a metre of its end.
     let Some((legs, drive_in)) = transit_legs(planner, bare, &now, &push_start, cfg, rng) else {
         tracing::info!("no transit to the push start");
         return Ok(PushOutcome::NoTransit);
@@ -1183,7 +1184,8 @@ struct Leg {
 /// The robot's way to `push_start` from where `now` has it (see [`push_once`] and
 /// [`staging_pose`]), and whether it ends with a drive-in; `None` where no transit is
 /// found. A transit that ends closer to the object than the transit clearance (at the push
-/// start itself, where there is no drive-in) may come that close within
+/// start itself, where there is no drive-in, or at a full-length staging pose that close;
+/// a shortened one keeps the clearance) may come that close within
 /// [`TRANSIT_END_ZONE_M`] of its end: it drives through that zone at
 /// [`ExecuteConfig::approach_speed`] ([`DriveConfig::slow_zone`]). At the transit's speed
 /// it once brushed a tray cart there, and the cart rolled 15 cm into a table (benchmark,
@@ -1249,7 +1251,7 @@ const DRIVE_IN_SHORTEN_M: f64 = 0.025;
 /// [`DRIVE_IN_SHORTEN_M`], twice that, ... shorter (at most 10 m shorter) whose pose keeps
 /// the robot's bounding disc the transit's clearance from the object
 /// ([`ExpRrtPlanner::robot_clear_of_object`]). `None` where there is none, or `approach_m`
-/// is not positive. Both are checked with `planner`, the bare footprints' planner: a
+/// is not positive. Both are checked with `bare`, the bare footprints' planner: a
 /// padded planner's object, grown by up to 15 cm, would block every drive-in to a start
 /// 3 cm from the real one, and the clearance is the real object's.
 ///
@@ -1262,7 +1264,7 @@ const DRIVE_IN_SHORTEN_M: f64 = 0.025;
 /// closer: for the default square robot, whose bounding disc reaches 0.1 m past its front,
 /// that is a staging pose at least about 0.12 m behind a push start 3 cm from a flat face.
 fn staging_pose(
-    planner: &ExpRrtPlanner,
+    bare: &ExpRrtPlanner,
     push_start: &Se2<Global, Robot>,
     object: &Se2<Global, Object>,
     approach_m: f64,
@@ -1272,7 +1274,7 @@ fn staging_pose(
     }
     let behind = |d: f64| *push_start * Se2::<Robot, Robot>::new_unchecked(-d, 0.0, 0.0);
     let full = behind(approach_m);
-    if drive_in_clear(planner, &full, push_start, object) {
+    if drive_in_clear(bare, &full, push_start, object) {
         return Some(full);
     }
     // Tried longest first; approaches are a few decimetres.
@@ -1281,8 +1283,8 @@ fn staging_pose(
         .map(|j| approach_m - DRIVE_IN_SHORTEN_M * f64::from(j))
         .filter(|&d| d > 1e-9)
         .map(behind)
-        .filter(|staging| planner.robot_clear_of_object(staging, object))
-        .find(|staging| drive_in_clear(planner, staging, push_start, object))
+        .filter(|staging| bare.robot_clear_of_object(staging, object))
+        .find(|staging| drive_in_clear(bare, staging, push_start, object))
 }
 
 /// How far apart the drive-in's poses are checked, metres (see [`drive_in_clear`]).
@@ -2548,7 +2550,8 @@ mod tests {
 
     /// Where no drive-in is clear, the robot travels to the push start itself, at the
     /// transit's speed until it comes near [`TRANSIT_END_ZONE_M`] of the start, and
-    /// within it at the approach's speed, without stopping at its edge; with a drive-in,
+    /// within it at the approach's speed, without stopping at its edge (44c0f6a stopped
+    /// there); with a drive-in,
     /// the transit ends at the staging pose clear of the object, and only the drive-in is
     /// slow. (The speeds are the commanded ones.)
     #[test]
@@ -2611,15 +2614,19 @@ mod tests {
             "{inside:?}"
         );
         assert!(ticks.iter().any(|(_, v)| *v > 2.0 * slow));
-        // From the zone's edge to the start, never stopped on the way.
-        let edge = ticks
+        // Never stopped at the zone's edge: from 1 m before the start (past the transit's
+        // last corner, 1.15 m before it, into which the pose control slows the robot) until
+        // the final 5 cm, it never goes slower than the approach's speed.
+        let last_leg: Vec<_> = ticks
             .iter()
-            .position(|(d, _)| *d < TRANSIT_END_ZONE_M)
-            .unwrap();
+            .filter(|(d, _)| *d > 0.05 && *d < 1.0)
+            .collect();
         assert!(
-            ticks[edge..].iter().all(|(_, v)| *v > 0.01),
-            "{:?}",
-            &ticks[edge..]
+            last_leg.len() > 20
+                && last_leg
+                    .iter()
+                    .all(|(_, v)| *v >= cfg.approach_speed - 1e-9),
+            "{last_leg:?}"
         );
         // Without the post the transit ends 0.25 m behind the start, clear of the object,
         // and goes at its own speed until it slows into its end there.

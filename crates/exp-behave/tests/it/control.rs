@@ -51,7 +51,11 @@ proptest::proptest! {
         let free = DriveConfig { gain, ..DriveConfig::default() };
         proptest::prop_assert_eq!(free.speed_limit_at(&robot), free.max_speed);
         let zoned = DriveConfig {
-            slow_zone: Some(SlowZone { center: [0.5, -0.5], radius_m: radius, max_speed: zone_speed }),
+            slow_zone: Some(SlowZone {
+                center: [0.5, -0.5],
+                radius_m: radius,
+                max_speed: zone_speed,
+            }),
             ..free
         };
         let outside = ((x - 0.5).hypot(y + 0.5) - radius).max(0.0);
@@ -63,5 +67,9 @@ proptest::proptest! {
         }
         let cmd = pose_command(&robot, &target, &zoned);
         proptest::prop_assert!(cmd.vx.hypot(cmd.vy) <= limit + 1e-12);
+        // Halfway to the zone's centre, the limit is no higher.
+        let (hx, hy) = (f64::midpoint(x, 0.5), f64::midpoint(y, -0.5));
+        let nearer = Se2::<Global, Robot>::new(hx, hy, theta).unwrap();
+        proptest::prop_assert!(zoned.speed_limit_at(&nearer) <= limit + 1e-12);
     }
 }
