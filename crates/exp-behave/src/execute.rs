@@ -408,6 +408,51 @@ fn default_rejoin_max_nodes() -> usize {
     300
 }
 
+impl ExecuteConfig {
+    /// Refuses settings execution cannot work with ([`Error::Config`], naming the field);
+    /// [`execute`] checks them before anything moves.
+    ///
+    /// # Errors
+    ///
+    /// A distance, or the guard's look-ahead, that is negative or not finite; an approach
+    /// speed that is not a finite positive speed; fewer than 2 nodes for a search back
+    /// onto the plan while rejoining is on.
+    pub fn validate(&self) -> Result<()> {
+        fn non_negative(name: &str, value: f64, zero: &str) -> Result<()> {
+            if value.is_finite() && value >= 0.0 {
+                return Ok(());
+            }
+            Err(Error::Config {
+                reason: format!("{name} must be a finite non-negative number{zero}, got {value}"),
+            })
+        }
+        non_negative("guard_m", self.guard_m, "")?;
+        non_negative("approach_m", self.approach_m, " (0 turns the drive-in off)")?;
+        if !(self.approach_speed.is_finite() && self.approach_speed > 0.0) {
+            return Err(Error::Config {
+                reason: format!(
+                    "approach_speed must be a finite positive speed, got {}",
+                    self.approach_speed
+                ),
+            });
+        }
+        non_negative("rejoin_m", self.rejoin_m, " (0 turns rejoining off)")?;
+        if self.rejoin_m > 0.0 && self.rejoin_max_nodes < 2 {
+            return Err(Error::Config {
+                reason: format!(
+                    "rejoin_max_nodes must be at least 2 for a search back onto the plan, got {} \
+                     (rejoin_m 0 turns rejoining off)",
+                    self.rejoin_max_nodes
+                ),
+            });
+        }
+        if let Some(s) = self.guard_lookahead_s {
+            non_negative("guard_lookahead_s", s, "")?;
+        }
+        Ok(())
+    }
+}
+
 impl Default for ExecuteConfig {
     fn default() -> Self {
         Self {
@@ -694,55 +739,7 @@ pub fn execute<W: World, O: Observer + ?Sized>(
     rng: &mut DetRng,
     observer: &mut O,
 ) -> Result<ExecutionReport> {
-    if !(cfg.guard_m.is_finite() && cfg.guard_m >= 0.0) {
-        return Err(Error::Config {
-            reason: format!(
-                "guard_m must be a finite non-negative number, got {}",
-                cfg.guard_m
-            ),
-        });
-    }
-    if !(cfg.approach_m.is_finite() && cfg.approach_m >= 0.0) {
-        return Err(Error::Config {
-            reason: format!(
-                "approach_m must be a finite non-negative number (0 turns the drive-in off), \
-                 got {}",
-                cfg.approach_m
-            ),
-        });
-    }
-    if !(cfg.approach_speed.is_finite() && cfg.approach_speed > 0.0) {
-        return Err(Error::Config {
-            reason: format!(
-                "approach_speed must be a finite positive speed, got {}",
-                cfg.approach_speed
-            ),
-        });
-    }
-    if !(cfg.rejoin_m.is_finite() && cfg.rejoin_m >= 0.0) {
-        return Err(Error::Config {
-            reason: format!(
-                "rejoin_m must be a finite non-negative number (0 turns rejoining off), got {}",
-                cfg.rejoin_m
-            ),
-        });
-    }
-    if cfg.rejoin_m > 0.0 && cfg.rejoin_max_nodes < 2 {
-        return Err(Error::Config {
-            reason: format!(
-                "rejoin_max_nodes must be at least 2 for a search back onto the plan, got {} \
-                 (rejoin_m 0 turns rejoining off)",
-                cfg.rejoin_max_nodes
-            ),
-        });
-    }
-    if let Some(s) = cfg.guard_lookahead_s
-        && !(s.is_finite() && s >= 0.0)
-    {
-        return Err(Error::Config {
-            reason: format!("guard_lookahead_s must be a finite non-negative number, got {s}"),
-        });
-    }
+    cfg.validate()?;
     let lookahead_s = cfg.guard_lookahead_s.unwrap_or_else(|| {
         learned_lookahead_s(library).map_or_else(
             || {

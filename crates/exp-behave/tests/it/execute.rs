@@ -348,7 +348,7 @@ fn the_guard_looks_ahead_twice_the_learned_coast_by_default() {
 
 /// Settings execution cannot work with are refused before anything moves.
 #[test]
-fn bad_guard_and_approach_settings_are_refused() {
+fn bad_guard_approach_and_rejoin_settings_are_refused() {
     let library = straight_library();
     let map =
         Map::from_toml_str("name = \"open\"\n[bounds]\nmin = [0.0, 0.0]\nmax = [10.0, 4.0]\n")
@@ -406,6 +406,20 @@ fn bad_guard_and_approach_settings_are_refused() {
                 ..ExecuteConfig::default()
             },
             "approach_speed",
+        ),
+        (
+            ExecuteConfig {
+                rejoin_m: f64::NAN,
+                ..ExecuteConfig::default()
+            },
+            "rejoin_m",
+        ),
+        (
+            ExecuteConfig {
+                rejoin_max_nodes: 1,
+                ..ExecuteConfig::default()
+            },
+            "rejoin_max_nodes",
         ),
     ];
     for (cfg, field) in bad {
