@@ -655,6 +655,12 @@ pub struct ExecutionReport {
     /// ends there or [`ExecuteConfig::track_after_guard`] goes on along the plan.
     #[serde(default)]
     pub guarded_pushes: usize,
+    /// Of the pushes, those the robot reached by a transit to the push start itself, with
+    /// no drive-in ([`ExecuteConfig::approach_m`]: no straight line in was free, or no
+    /// transit reached its staging pose), escape pushes included. 0 in reports written
+    /// before it was counted.
+    #[serde(default)]
+    pub direct_arrivals: usize,
     /// The guard's look-ahead, seconds, as configured or learned from the library
     /// ([`ExecuteConfig::guard_lookahead_s`]); 0 when the guard is off.
     #[serde(default)]
@@ -687,6 +693,7 @@ impl ExecutionReport {
             tracking_pushes: 0,
             rejoins: 0,
             guarded_pushes: 0,
+            direct_arrivals: 0,
             guard_lookahead_s: 0.0,
             final_object: [0.0; 3],
             final_dist_m: f64::INFINITY,
@@ -1882,6 +1889,7 @@ fn record_push(
         learn_outcome(library, chosen, start, &after.object);
     }
     report.guarded_pushes += usize::from(guarded);
+    report.direct_arrivals += usize::from(!*drive_in);
     report.events.push(Event::Pushed {
         time_secs: after.time_secs,
         experience: chosen,

@@ -123,7 +123,7 @@ pub fn report_json(out: &RunOutcome, wall_secs: f64) -> serde_json::Value {
     serde_json::json!({
         "success": r.success, "replans": r.replans, "pushes": r.pushes, "collisions": out.collisions,
         "tracking_pushes": r.tracking_pushes, "guarded_pushes": r.guarded_pushes,
-        "rejoins": r.rejoins,
+        "rejoins": r.rejoins, "direct_arrivals": r.direct_arrivals,
         "guard_lookahead_s": r.guard_lookahead_s,
         "final_error": {"dist_m": r.final_dist_m, "yaw_rad": r.final_yaw_rad},
         "final_object": r.final_object,
@@ -154,6 +154,7 @@ pub fn summary_lines(out: &RunOutcome) -> Vec<String> {
             if out.collisions == 1 { "" } else { "s" }
         ),
         format!("{} of them chosen by plan tracking", r.tracking_pushes),
+        format!("{} reached without a drive-in", r.direct_arrivals),
         format!("{} of the re-plans rejoined the plan they left", r.rejoins),
         format!(
             "stopped short by the guard: {} (looking {:.2} s ahead)",

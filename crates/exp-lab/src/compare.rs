@@ -145,7 +145,8 @@ fn index<'a>(
     Ok(m)
 }
 
-/// Whether two runs of one trial differ in their outcome (not in their times).
+/// Whether two runs of one trial differ in their outcome (not in their times). Not by
+/// `direct_arrivals`: results written before it was counted read 0 there.
 fn differs(a: &TrialResult, b: &TrialResult) -> bool {
     a.success != b.success
         || a.pushes != b.pushes
@@ -373,6 +374,7 @@ mod tests {
             tracking_pushes: 0,
             rejoins: 0,
             guarded_pushes: 0,
+            direct_arrivals: 0,
             collisions: usize::try_from(bits >> 6 & 1).unwrap(),
             first_plan_found: true,
             first_plan_ms: 10.0,

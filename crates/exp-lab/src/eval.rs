@@ -239,6 +239,10 @@ pub struct TrialResult {
     pub rejoins: usize,
     /// Of the pushes, those execution's guard stopped short.
     pub guarded_pushes: usize,
+    /// Of the pushes, those the robot reached with no drive-in (0 in results written
+    /// before they were counted; `exp_behave::execute::ExecutionReport::direct_arrivals`).
+    #[serde(default)]
+    pub direct_arrivals: usize,
     /// Object or robot contacts with obstacles or bounds.
     pub collisions: usize,
     /// Whether the first plan was found.
@@ -293,6 +297,7 @@ impl TrialResult {
             tracking_pushes: 0,
             rejoins: 0,
             guarded_pushes: 0,
+            direct_arrivals: 0,
             collisions: 0,
             first_plan_found: false,
             first_plan_ms: f64::NAN,
@@ -413,6 +418,7 @@ pub fn evaluate(
                 tracking_pushes: out.report.tracking_pushes,
                 rejoins: out.report.rejoins,
                 guarded_pushes: out.report.guarded_pushes,
+                direct_arrivals: out.report.direct_arrivals,
                 collisions: out.collisions,
                 first_plan_found: first.is_some(),
                 first_plan_ms: plan_times_ms.first().copied().unwrap_or(f64::NAN),

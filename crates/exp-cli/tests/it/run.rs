@@ -126,6 +126,7 @@ fn learn_then_run_reaches_the_goal_safely_and_reports_json() {
         "tracking_pushes",
         "guarded_pushes",
         "rejoins",
+        "direct_arrivals",
         "guard_lookahead_s",
         "collisions",
         "final_error",
@@ -413,6 +414,7 @@ fn exp_run_replays_each_trial_of_its_variant(out_dir: &Path, lib: &Path, maps: &
             "replans",
             "guarded_pushes",
             "rejoins",
+            "direct_arrivals",
             "collisions",
         ] {
             assert_eq!(v[key], r[key], "{key}: exp run {v} against the trial {r}");

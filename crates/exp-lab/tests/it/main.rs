@@ -684,6 +684,8 @@ fn every_push_reports_where_the_robot_started_it() {
         "{drive_ins} of {} pushes approached by the drive-in",
         pushed.len()
     );
+    // The report counts the others.
+    assert_eq!(out.report.direct_arrivals, pushed.len() - drive_ins);
     for [forward, left, turned] in &errors {
         assert!(
             forward.hypot(*left) <= drive.pos_tol_m + 0.002,
