@@ -1095,10 +1095,12 @@ fn push_once<W: World, O: Observer + ?Sized>(
     // Travel to a staging pose behind the push start, then drive straight in along the
     // push's own line where that line is clear: a transit that ends in contact range may
     // come that close to the object within half a metre of its end.
-    let Some((legs, drive_in)) = transit_legs(planner, bare, &now, &push_start, cfg, rng) else {
+    let Some(legs) = transit_legs(planner, bare, &now, &push_start, cfg, rng) else {
         tracing::info!("no transit to the push start");
         return Ok(PushOutcome::NoTransit);
     };
+    // A transit and the drive-in, or a transit to the push start itself.
+    let drive_in = legs.len() == 2;
     for (i, Leg { path: leg, drive }) in legs.iter().enumerate() {
         tracing::debug!(
             leg = i,
@@ -1186,8 +1188,8 @@ struct Leg {
 }
 
 /// The robot's way to `push_start` from where `now` has it (see [`push_once`] and
-/// [`staging_pose`]), and whether it ends with a drive-in; `None` where no transit is
-/// found. A transit that ends closer to the object than the transit clearance (at the push
+/// [`staging_pose`]): a transit and the drive-in, or a transit to the push start itself;
+/// `None` where no transit is found. A transit that ends closer to the object than the transit clearance (at the push
 /// start itself, where there is no drive-in, or at a full-length staging pose that close;
 /// a shortened one keeps the clearance) may come that close within
 /// [`TRANSIT_END_ZONE_M`] of its end: it drives through that zone at
@@ -1201,7 +1203,7 @@ fn transit_legs(
     push_start: &Se2<Global, Robot>,
     cfg: &ExecuteConfig,
     rng: &mut DetRng,
-) -> Option<(Vec<Leg>, bool)> {
+) -> Option<Vec<Leg>> {
     let approach_speed = cfg.approach_speed.min(cfg.drive.max_speed);
     let transit = |path: Vec<Se2<Global, Robot>>| {
         let end = *path.last()?;
@@ -1237,12 +1239,12 @@ fn transit_legs(
                 ..cfg.drive
             },
         };
-        return Some((vec![leg, drive_in], true));
+        return Some(vec![leg, drive_in]);
     }
     let leg = planner
         .plan_transit(&now.robot, push_start, &now.object, rng)
         .and_then(transit)?;
-    Some((vec![leg], false))
+    Some(vec![leg])
 }
 
 /// How much shorter each drive-in tried after a blocked one is, metres (see
