@@ -305,6 +305,23 @@ pub struct ExecuteConfig {
     /// variant turns it off.
     #[serde(default = "default_true")]
     pub escape_avoids_guarded: bool,
+    /// An escape push prefers the experiences the guard would not stop if they went from
+    /// where the object rests as they were recorded (`true`, the default): the guard is
+    /// run on each candidate's recorded replay, in the escape's order, and the first
+    /// [`ExecuteConfig::push_alternatives`] it lets through are tried first, then the
+    /// best of those it would stop. The escape checks test where a push's outcomes come
+    /// to rest and the footprints it sweeps; the guard also extrapolates the object's
+    /// motion ahead while it is pushed (its look-ahead and trend), and an escape it stops
+    /// ends the run ([`ExecuteConfig::end_after_guarded_escape`]). The recording is one
+    /// outcome of the push, not its mean, so a push that passes may still be stopped.
+    /// Measured on the benchmark's 720 runs (seeds 1-3, against the same method without
+    /// it; docs/results.md): 588 successes against 586 (4 won, 2 lost), 75 runs ended at
+    /// a guarded escape against 82, the same one contact (seed 3, an escape push's coast).
+    /// It changed 13 of seed 1's runs: one escape now gets out and reaches the goal, the
+    /// others mostly end one escape later.
+    /// The benchmark's `escape-unscreened` variant turns it off.
+    #[serde(default = "default_true")]
+    pub escape_prefers_unstopped: bool,
     /// A re-plan first plans back onto the plan it leaves (plan repair), this far along
     /// it, metres: from the plan's pose nearest the object (at or after the step execution
     /// was at), the first pose at least this far along the plan's poses becomes a short
@@ -483,6 +500,7 @@ impl Default for ExecuteConfig {
             guard_trend: true,
             end_after_guarded_escape: true,
             escape_avoids_guarded: true,
+            escape_prefers_unstopped: true,
             rejoin_m: default_rejoin_m(),
             rejoin_max_nodes: default_rejoin_max_nodes(),
         }
@@ -1396,6 +1414,22 @@ impl<'p> PushGuard<'p> {
         at: &exp_core::Observation,
         cfg: &ExecuteConfig,
     ) -> Option<Self> {
+        let guard = Self::new_quiet(planner, at, cfg)?;
+        tracing::debug!(
+            object_floor_m = ?guard.object_floor,
+            robot_floor_m = ?guard.robot_floor,
+            lookahead_s = guard.lookahead_s,
+            "guarding the push"
+        );
+        Some(guard)
+    }
+
+    /// [`Self::new`] without the log.
+    fn new_quiet(
+        planner: &'p ExpRrtPlanner,
+        at: &exp_core::Observation,
+        cfg: &ExecuteConfig,
+    ) -> Option<Self> {
         if !cfg.monitor || cfg.guard_m <= 0.0 {
             return None;
         }
@@ -1414,12 +1448,6 @@ impl<'p> PushGuard<'p> {
         } else {
             0.0
         };
-        tracing::debug!(
-            object_floor_m = ?object_floor,
-            robot_floor_m = ?robot_floor,
-            lookahead_s,
-            "guarding the push"
-        );
         Some(Self {
             planner,
             guard_m: g,
@@ -1500,8 +1528,24 @@ impl<'p> PushGuard<'p> {
             .fold(f64::INFINITY, f64::min)
     }
 
-    /// Whether the push must stop now.
+    /// Whether the push must stop now (logged when it must).
     fn tripped(&mut self, obs: &exp_core::Observation) -> bool {
+        let t = self.assess(obs);
+        if t.tripped {
+            tracing::info!(
+                time_secs = obs.time_secs,
+                object_clearance_m = t.object_now,
+                object_clearance_ahead_m = t.object,
+                object_clearance_next_m = t.next,
+                robot_clearance_m = t.robot,
+                "the push came too close to an obstacle: stopped"
+            );
+        }
+        t.tripped
+    }
+
+    /// The guard's reading of one observation: [`Self::tripped`] without the log.
+    fn assess(&mut self, obs: &exp_core::Observation) -> GuardReading {
         let now = self.planner.object_clearance(&obs.object, self.guard_m);
         // The clearance along the way ahead, and where it is heading: at the rate it fell
         // since the last observation, where it will be at the next.
@@ -1530,18 +1574,69 @@ impl<'p> PushGuard<'p> {
             robot_clearance_m = robot,
             "guard"
         );
-        if tripped {
-            tracing::info!(
-                time_secs = obs.time_secs,
-                object_clearance_m = now,
-                object_clearance_ahead_m = object,
-                object_clearance_next_m = next,
-                robot_clearance_m = robot,
-                "the push came too close to an obstacle: stopped"
-            );
+        GuardReading {
+            tripped,
+            object_now: now,
+            object,
+            next,
+            robot,
         }
-        tripped
     }
+
+    /// Whether the guard would stop the push of `sequence` from `object` if the push went
+    /// as it was recorded: the guard, set up as for the real push, watches the sequence's
+    /// replay from there (its commands, not the wait for rest after them). The recorded
+    /// replay is one outcome of the push, not its mean; a push that trips on it is one the
+    /// guard is likely to stop.
+    fn trips_on_replay(
+        planner: &ExpRrtPlanner,
+        sequence: &exp_core::Sequence,
+        object: &Se2<Global, Object>,
+        cfg: &ExecuteConfig,
+    ) -> bool {
+        let replay = sequence.replay(object);
+        let start = exp_core::Observation {
+            time_secs: 0.0,
+            robot: replay.robot_start,
+            object: *object,
+        };
+        let Some(mut guard) = PushGuard::new_quiet(planner, &start, cfg) else {
+            return false;
+        };
+        let pushing = sequence.commands_end().unwrap_or(0);
+        let dt = sequence.dt_secs();
+        // The observation after the i-th command is the replay's pose i + 1.
+        (0..pushing).any(|i| {
+            let (Some(object), Some(robot)) = (
+                replay.object_trajectory.get(i + 1),
+                replay.robot_trajectory.get(i + 1),
+            ) else {
+                return false;
+            };
+            guard
+                .assess(&exp_core::Observation {
+                    time_secs: (i + 1) as f64 * dt,
+                    robot: *robot,
+                    object: *object,
+                })
+                .tripped
+        })
+    }
+}
+
+/// What [`PushGuard::assess`] read from one observation.
+#[derive(Debug, Clone, Copy)]
+struct GuardReading {
+    /// The guard must stop the push.
+    tripped: bool,
+    /// The object's clearance where it is (up to the guard distance).
+    object_now: f64,
+    /// The object's clearance where it is and along its way ahead.
+    object: f64,
+    /// Where the clearance ahead is heading ([`ExecuteConfig::guard_trend`]).
+    next: f64,
+    /// The robot's clearance.
+    robot: f64,
 }
 
 /// The gap the robot's footprint keeps from the object's when it leaves a push start
@@ -1790,6 +1885,43 @@ fn choose_pushes(
         .collect()
 }
 
+/// The experience `id`'s sequence, or an error naming the library's lack of it.
+fn sequence_of(library: &Library, id: u32) -> Result<&exp_core::Sequence> {
+    library
+        .get(id)
+        .map(|e| &e.sequence)
+        .ok_or_else(|| Error::Config {
+            reason: format!("a planner uses experience {id} which the library lacks"),
+        })
+}
+
+/// Of the pushes `ranked` (best first), the first [`ExecuteConfig::push_alternatives`]
+/// that the guard, watching with `guard`, would not stop if they went as recorded from
+/// `from` ([`PushGuard::trips_on_replay`]), in their order, then, to make up the number,
+/// the best of those it would stop ([`ExecuteConfig::escape_prefers_unstopped`]).
+fn prefer_unstopped(
+    ranked: impl Iterator<Item = u32>,
+    (guard, library): (&ExpRrtPlanner, &Library),
+    from: &Se2<Global, Object>,
+    cfg: &ExecuteConfig,
+) -> Result<Vec<u32>> {
+    let n = cfg.push_alternatives.max(1);
+    let (mut clear, mut stopped) = (Vec::new(), Vec::new());
+    for id in ranked {
+        if PushGuard::trips_on_replay(guard, sequence_of(library, id)?, from, cfg) {
+            stopped.push(id);
+        } else {
+            clear.push(id);
+            if clear.len() == n {
+                break;
+            }
+        }
+    }
+    clear.extend(stopped);
+    clear.truncate(n);
+    Ok(clear)
+}
+
 /// Keeps `guarded` (see [`ExecuteConfig::escape_avoids_guarded`]) up to date after a push
 /// of `experience`: added to it when the guard stopped the push, and cleared when not.
 fn note_guarded(guarded: &mut Vec<u32>, experience: u32, stopped: bool) {
@@ -1808,7 +1940,9 @@ const ESCAPE_CLEARANCE_M: f64 = 0.5;
 /// [`ExecuteConfig::escape`]): of the pushes `escape`'s checks pass from where the object
 /// rests, first those from whose mean outcome some push passes `strict`'s checks (the
 /// object is out), then the rest; in each group, the one whose mean outcome is farthest
-/// from the obstacles (up to [`ESCAPE_CLEARANCE_M`]; then nearest the goal) first. The
+/// from the obstacles (up to [`ESCAPE_CLEARANCE_M`]; then nearest the goal) first; with
+/// [`ExecuteConfig::escape_prefers_unstopped`], those the guard would let through on their
+/// recorded replays come before the others. The
 /// next ([`ExecuteConfig::push_alternatives`] in all) is tried when no transit reaches
 /// its start. The experiences in `avoid` are not used. `None`: no push passes, or no
 /// transit reaches any of them, and nothing moved.
@@ -1847,13 +1981,18 @@ fn escape_push<W: World, O: Observer + ?Sized>(
             .then(a.2.total_cmp(&b.2))
             .then(a.3.cmp(&b.3))
     });
-    for &(out, clearance, _, id) in ranked.iter().take(cfg.push_alternatives.max(1)) {
-        let Some(experience) = library.get(id) else {
-            return Err(Error::Config {
-                reason: format!("the escape planner uses experience {id} which the library lacks"),
-            });
-        };
-        let sequence = experience.sequence.clone();
+    let order = if cfg.escape_prefers_unstopped {
+        prefer_unstopped(ranked.iter().map(|r| r.3), (escape, library), &here, cfg)?
+    } else {
+        ranked
+            .iter()
+            .take(cfg.push_alternatives.max(1))
+            .map(|r| r.3)
+            .collect()
+    };
+    for id in order {
+        let &(out, clearance, _, _) = ranked.iter().find(|r| r.3 == id).expect("ranked");
+        let sequence = sequence_of(library, id)?.clone();
         tracing::info!(experience = id, clearance, out, "escape push");
         let outcome = push_once(world, escape, escape, id, &sequence, cfg, rng, observer)?;
         if !matches!(outcome, PushOutcome::NoTransit) {
@@ -2974,6 +3113,95 @@ mod tests {
         let near = pose(4.0 - 0.33 - 0.03, 3.0, 0.0);
         assert!(!replay(near, [0.005, 0.3], 10));
         assert!(replay(near, [0.02, 0.3], 10));
+    }
+
+    proptest::proptest! {
+        /// The screen of pushes the guard would stop ([`PushGuard::trips_on_replay`]) is
+        /// the guard itself run on the recording: in a world that moves exactly as the
+        /// push was recorded, it says "stopped" exactly when the real push is stopped,
+        /// from anywhere in front of a wall, at any speed toward it or along it, for pushes
+        /// of any length, with and without the look-ahead and the trend.
+        #[test]
+        fn the_guard_screen_predicts_the_guard_on_a_push_that_goes_as_recorded(
+            gap in 0.0f64..0.6, vx in -0.1f64..0.5, vy in -0.3f64..0.3,
+            pushing in 1usize..14, until in 0.05f64..0.8,
+            look in proptest::option::of(0.0f64..2.0), trend in proptest::bool::ANY,
+        ) {
+            // The object is a 0.66 m square; the wall's face at x = 4.0.
+            let planner = kinematic_planner(
+                "[[obstacles]]\nkind = \"box\"\ncenter = [4.5, 3.0]\nsize = [1.0, 6.0]\n",
+            );
+            let cfg = ExecuteConfig {
+                guard_lookahead_s: look,
+                guard_trend: trend,
+                ..ExecuteConfig::default()
+            };
+            let dt = 0.05;
+            let object = pose(4.0 - 0.33 - gap, 3.0, 0.0);
+            let robot = Se2::<Global, Robot>::new_unchecked(object.x() - 0.6, object.y(), 0.0);
+            let world = || Sliding {
+                t: 0.0,
+                robot,
+                object,
+                cmd: Action::stop(),
+                velocity: [vx, vy],
+                until_secs: until,
+                lag: None,
+            };
+            // Record the push as this world moves it: 0.05 m/s for `pushing` steps, then
+            // the wait (16 steps in all).
+            let mut actions = vec![Action::new(0.05, 0.0, 0.0).unwrap(); pushing];
+            actions.extend(std::iter::repeat_n(Action::stop(), 16 - pushing));
+            let mut w = world();
+            let (mut robots, mut objects) = (Vec::new(), Vec::new());
+            for a in &actions {
+                let o = w.observe();
+                robots.push(o.robot);
+                objects.push(o.object);
+                step(&mut w, *a, dt, &mut crate::control::NoObserver).unwrap();
+            }
+            let seq = exp_core::Sequence::record(dt, &robots, &actions, &objects).unwrap();
+            let screened = PushGuard::trips_on_replay(&planner, &seq, &object, &cfg);
+            let (_, guarded) =
+                replay_push(&mut world(), &planner, &seq, &cfg, &mut crate::control::NoObserver)
+                    .unwrap();
+            proptest::prop_assert_eq!(screened, guarded);
+        }
+    }
+
+    proptest::proptest! {
+        /// [`prefer_unstopped`] against brute force: from anywhere in front of a wall, of
+        /// the usable pushes in any order, it gives the first `push_alternatives` the guard
+        /// would let through, in their order, then the first of those it would stop.
+        #[test]
+        fn escape_pushes_the_guard_would_let_through_come_first_in_their_order(
+            gap in 0.0f64..0.8, y in 2.0f64..4.0, yaw in -3.2f64..3.2,
+            n in 1usize..6, seed in 0u64..1000,
+        ) {
+            use exp_rrt::synthetic::{KinematicSpec, kinematic_library};
+            use rand::seq::SliceRandom;
+            let lib = kinematic_library(&KinematicSpec::default());
+            let planner = kinematic_planner(
+                "[[obstacles]]\nkind = \"box\"\ncenter = [4.5, 3.0]\nsize = [1.0, 6.0]\n",
+            );
+            let cfg = ExecuteConfig { push_alternatives: n, ..ExecuteConfig::default() };
+            let from = pose(4.0 - 0.47 - gap, y, yaw);
+            let mut ranked = planner.usable_experiences();
+            ranked.shuffle(&mut exp_core::rng::rng_from_seed(seed));
+            let got = prefer_unstopped(ranked.iter().copied(), (&planner, &lib), &from, &cfg)
+                .unwrap();
+            let stops = |id: u32| {
+                PushGuard::trips_on_replay(&planner, &lib.get(id).unwrap().sequence, &from, &cfg)
+            };
+            let want: Vec<u32> = ranked
+                .iter()
+                .copied()
+                .filter(|&id| !stops(id))
+                .chain(ranked.iter().copied().filter(|&id| stops(id)))
+                .take(n)
+                .collect();
+            proptest::prop_assert_eq!(got, want);
+        }
     }
 
     /// After a push the robot backs off until its disc keeps the transit's object clearance,

@@ -99,7 +99,7 @@ struct EvalArgs {
     /// Configurations, comma-separated (default: all of them): full, no-sigma, no-replan,
     /// with-variance-filter, no-tracking, no-outcome-floor, no-escape, no-guide, no-guard,
     /// no-lookahead, no-trend, seven-sigma, replan-after-guard, escape-on-after-guard,
-    /// escape-repeats-guarded, no-rejoin.
+    /// escape-repeats-guarded, no-rejoin, escape-unscreened.
     #[arg(long, value_delimiter = ',')]
     variants: Option<Vec<String>>,
     /// Replays per sequence when learning.

@@ -87,11 +87,15 @@ pub enum Variant {
     /// Every re-plan searches toward the goal from scratch, without first planning back
     /// onto the plan it leaves ([`exp_behave::execute::ExecuteConfig::rejoin_m`] 0).
     NoRejoin,
+    /// Escape pushes in their ranking's order, without preferring those the guard would not
+    /// stop on their recorded replays
+    /// ([`exp_behave::execute::ExecuteConfig::escape_prefers_unstopped`] off).
+    EscapeUnscreened,
 }
 
 impl Variant {
     /// All variants, full first.
-    pub const ALL: [Variant; 16] = [
+    pub const ALL: [Variant; 17] = [
         Variant::Full,
         Variant::NoSigma,
         Variant::NoReplan,
@@ -108,6 +112,7 @@ impl Variant {
         Variant::EscapeOnAfterGuard,
         Variant::EscapeRepeatsGuarded,
         Variant::NoRejoin,
+        Variant::EscapeUnscreened,
     ];
 
     /// The name used in reports.
@@ -130,6 +135,7 @@ impl Variant {
             Variant::EscapeOnAfterGuard => "escape-on-after-guard",
             Variant::EscapeRepeatsGuarded => "escape-repeats-guarded",
             Variant::NoRejoin => "no-rejoin",
+            Variant::EscapeUnscreened => "escape-unscreened",
         }
     }
 
@@ -164,6 +170,7 @@ impl Variant {
             Variant::EscapeOnAfterGuard => opts.execute.end_after_guarded_escape = false,
             Variant::EscapeRepeatsGuarded => opts.execute.escape_avoids_guarded = false,
             Variant::NoRejoin => opts.execute.rejoin_m = 0.0,
+            Variant::EscapeUnscreened => opts.execute.escape_prefers_unstopped = false,
         }
     }
 }
