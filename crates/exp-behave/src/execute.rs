@@ -305,11 +305,11 @@ pub struct ExecuteConfig {
     /// variant turns it off.
     #[serde(default = "default_true")]
     pub escape_avoids_guarded: bool,
-    /// An escape push prefers the experiences the guard would not stop if they went from
-    /// where the object rests as they were recorded (`true`, the default): the guard is
-    /// run on each candidate's recorded replay, in the escape's order, and the first
-    /// [`ExecuteConfig::push_alternatives`] it lets through are tried first, then the
-    /// best of those it would stop. The escape checks test where a push's outcomes come
+    /// An escape push prefers the experiences the guard would not stop if each went, from
+    /// where the object rests, exactly as it was recorded (`true`, the default): the guard
+    /// is run on each candidate's recorded replay, in the escape's order, and the first
+    /// [`ExecuteConfig::push_alternatives`] it lets through are tried first, then, to make
+    /// up that number in all, the best of those it would stop. The escape checks test where a push's outcomes come
     /// to rest and the footprints it sweeps; the guard also extrapolates the object's
     /// motion ahead while it is pushed (its look-ahead and trend), and an escape it stops
     /// ends the run ([`ExecuteConfig::end_after_guarded_escape`]). The recording is one
@@ -317,8 +317,9 @@ pub struct ExecuteConfig {
     /// Measured on the benchmark's 720 runs (seeds 1-3, against the same method without
     /// it; docs/results.md): 588 successes against 586 (4 won, 2 lost), 75 runs ended at
     /// a guarded escape against 82, the same one contact (seed 3, an escape push's coast).
-    /// It changed 13 of seed 1's runs: one escape now gets out and reaches the goal, the
-    /// others mostly end one escape later.
+    /// It changed 13 of seed 1's runs: in one an escape now gets out and the run reaches
+    /// the goal; 9 still end at a guarded escape, a few pushes sooner or later, and 3 with
+    /// a tree that cannot grow.
     /// The benchmark's `escape-unscreened` variant turns it off.
     #[serde(default = "default_true")]
     pub escape_prefers_unstopped: bool,
@@ -1535,8 +1536,8 @@ impl<'p> PushGuard<'p> {
             tracing::info!(
                 time_secs = obs.time_secs,
                 object_clearance_m = t.object_now,
-                object_clearance_ahead_m = t.object,
-                object_clearance_next_m = t.next,
+                object_clearance_ahead_m = t.object_ahead,
+                object_clearance_next_m = t.object_next,
                 robot_clearance_m = t.robot,
                 "the push came too close to an obstacle: stopped"
             );
@@ -1544,7 +1545,8 @@ impl<'p> PushGuard<'p> {
         t.tripped
     }
 
-    /// The guard's reading of one observation: [`Self::tripped`] without the log.
+    /// The guard's reading of one observation: [`Self::tripped`] without the log of the
+    /// stop (the reading's own trace is logged).
     fn assess(&mut self, obs: &exp_core::Observation) -> GuardReading {
         let now = self.planner.object_clearance(&obs.object, self.guard_m);
         // The clearance along the way ahead, and where it is heading: at the rate it fell
@@ -1577,17 +1579,20 @@ impl<'p> PushGuard<'p> {
         GuardReading {
             tripped,
             object_now: now,
-            object,
-            next,
+            object_ahead: object,
+            object_next: next,
             robot,
         }
     }
 
-    /// Whether the guard would stop the push of `sequence` from `object` if the push went
-    /// as it was recorded: the guard, set up as for the real push, watches the sequence's
-    /// replay from there (its commands, not the wait for rest after them). The recorded
-    /// replay is one outcome of the push, not its mean; a push that trips on it is one the
-    /// guard is likely to stop.
+    /// Whether the guard would stop the push of `sequence` from `object`, if the push went
+    /// exactly as it was recorded: the guard, set up as for a real push (but with the robot
+    /// at the recorded start, where a real push starts wherever the robot arrived), watches
+    /// the sequence's replay from there (its commands, not the wait for rest after them).
+    /// The recording is one outcome of the push, not its mean, and a push that passes may
+    /// still be stopped. A sequence recorded without a wait for rest after its commands
+    /// (one imported from a log cut at the last command) has no pose for the observation
+    /// after its last command, which the real guard reads; that one is not screened.
     fn trips_on_replay(
         planner: &ExpRrtPlanner,
         sequence: &exp_core::Sequence,
@@ -1632,9 +1637,9 @@ struct GuardReading {
     /// The object's clearance where it is (up to the guard distance).
     object_now: f64,
     /// The object's clearance where it is and along its way ahead.
-    object: f64,
+    object_ahead: f64,
     /// Where the clearance ahead is heading ([`ExecuteConfig::guard_trend`]).
-    next: f64,
+    object_next: f64,
     /// The robot's clearance.
     robot: f64,
 }
@@ -1885,36 +1890,35 @@ fn choose_pushes(
         .collect()
 }
 
-/// The experience `id`'s sequence, or an error naming the library's lack of it.
+/// The experience `id`'s sequence, or an error naming the library's lack of it (the escape
+/// planner's experiences are the library's).
 fn sequence_of(library: &Library, id: u32) -> Result<&exp_core::Sequence> {
     library
         .get(id)
         .map(|e| &e.sequence)
         .ok_or_else(|| Error::Config {
-            reason: format!("a planner uses experience {id} which the library lacks"),
+            reason: format!("the escape planner uses experience {id} which the library lacks"),
         })
 }
 
-/// Of the pushes `ranked` (best first), the first [`ExecuteConfig::push_alternatives`]
-/// that the guard, watching with `guard`, would not stop if they went as recorded from
-/// `from` ([`PushGuard::trips_on_replay`]), in their order, then, to make up the number,
-/// the best of those it would stop ([`ExecuteConfig::escape_prefers_unstopped`]).
-fn prefer_unstopped(
-    ranked: impl Iterator<Item = u32>,
-    (guard, library): (&ExpRrtPlanner, &Library),
-    from: &Se2<Global, Object>,
-    cfg: &ExecuteConfig,
-) -> Result<Vec<u32>> {
-    let n = cfg.push_alternatives.max(1);
+/// Of the pushes `ranked` (best first), the first `n` that `stops` says the guard would
+/// not stop, in their order, then, to make up `n` in all, the best of those it would stop
+/// ([`ExecuteConfig::escape_prefers_unstopped`]). `stops` is asked in `ranked`'s order,
+/// until `n` pass.
+fn prefer_unstopped<T: Copy>(
+    ranked: impl IntoIterator<Item = T>,
+    n: usize,
+    mut stops: impl FnMut(T) -> Result<bool>,
+) -> Result<Vec<T>> {
     let (mut clear, mut stopped) = (Vec::new(), Vec::new());
-    for id in ranked {
-        if PushGuard::trips_on_replay(guard, sequence_of(library, id)?, from, cfg) {
-            stopped.push(id);
+    for push in ranked {
+        if clear.len() >= n {
+            break;
+        }
+        if stops(push)? {
+            stopped.push(push);
         } else {
-            clear.push(id);
-            if clear.len() == n {
-                break;
-            }
+            clear.push(push);
         }
     }
     clear.extend(stopped);
@@ -1942,9 +1946,8 @@ const ESCAPE_CLEARANCE_M: f64 = 0.5;
 /// object is out), then the rest; in each group, the one whose mean outcome is farthest
 /// from the obstacles (up to [`ESCAPE_CLEARANCE_M`]; then nearest the goal) first; with
 /// [`ExecuteConfig::escape_prefers_unstopped`], those the guard would let through on their
-/// recorded replays come before the others. The
-/// next ([`ExecuteConfig::push_alternatives`] in all) is tried when no transit reaches
-/// its start. The experiences in `avoid` are not used. `None`: no push passes, or no
+/// recorded replays come before the others. The next ([`ExecuteConfig::push_alternatives`]
+/// in all) is tried when no transit reaches its start. The experiences in `avoid` are not used. `None`: no push passes, or no
 /// transit reaches any of them, and nothing moved.
 #[allow(clippy::too_many_arguments)]
 fn escape_push<W: World, O: Observer + ?Sized>(
@@ -1981,17 +1984,23 @@ fn escape_push<W: World, O: Observer + ?Sized>(
             .then(a.2.total_cmp(&b.2))
             .then(a.3.cmp(&b.3))
     });
+    let n = cfg.push_alternatives.max(1);
     let order = if cfg.escape_prefers_unstopped {
-        prefer_unstopped(ranked.iter().map(|r| r.3), (escape, library), &here, cfg)?
+        prefer_unstopped(ranked.iter().copied(), n, |(_, _, _, id)| {
+            let _screen = tracing::trace_span!("guard screen", experience = id).entered();
+            let stops = PushGuard::trips_on_replay(escape, sequence_of(library, id)?, &here, cfg);
+            if stops {
+                tracing::debug!(
+                    experience = id,
+                    "the guard would stop this escape push on its recording"
+                );
+            }
+            Ok(stops)
+        })?
     } else {
-        ranked
-            .iter()
-            .take(cfg.push_alternatives.max(1))
-            .map(|r| r.3)
-            .collect()
+        ranked.iter().copied().take(n).collect()
     };
-    for id in order {
-        let &(out, clearance, _, _) = ranked.iter().find(|r| r.3 == id).expect("ranked");
+    for (out, clearance, _, id) in order {
         let sequence = sequence_of(library, id)?.clone();
         tracing::info!(experience = id, clearance, out, "escape push");
         let outcome = push_once(world, escape, escape, id, &sequence, cfg, rng, observer)?;
@@ -3119,38 +3128,46 @@ mod tests {
         /// The screen of pushes the guard would stop ([`PushGuard::trips_on_replay`]) is
         /// the guard itself run on the recording: in a world that moves exactly as the
         /// push was recorded, it says "stopped" exactly when the real push is stopped,
-        /// from anywhere in front of a wall, at any speed toward it or along it, for pushes
-        /// of any length, with and without the look-ahead and the trend.
+        /// from anywhere in front of a wall, at any speed toward it or along it, with the
+        /// robot beside a post and heading toward it or away, at any world time, for
+        /// pushes of any length with a recorded wait after them, with and without the
+        /// look-ahead and the trend.
         #[test]
         fn the_guard_screen_predicts_the_guard_on_a_push_that_goes_as_recorded(
             gap in 0.0f64..0.6, vx in -0.1f64..0.5, vy in -0.3f64..0.3,
-            pushing in 1usize..14, until in 0.05f64..0.8,
+            post_gap in 0.0f64..0.06, robot_vy in -0.1f64..0.1,
+            pushing in 1usize..16, until in 0.05f64..0.8, t0 in 0.0f64..100.0,
             look in proptest::option::of(0.0f64..2.0), trend in proptest::bool::ANY,
         ) {
-            // The object is a 0.66 m square; the wall's face at x = 4.0.
-            let planner = kinematic_planner(
-                "[[obstacles]]\nkind = \"box\"\ncenter = [4.5, 3.0]\nsize = [1.0, 6.0]\n",
-            );
+            // The object is a 0.66 m square, the robot a 0.25 m disc (the synthetic
+            // library's); the wall's face at x = 4.0, and a post `post_gap` to the
+            // robot's right, behind the object's back face.
+            let (ox, rx) = (4.0 - 0.33 - gap, 4.0 - 0.33 - gap - 0.6);
+            let planner = kinematic_planner(&format!(
+                "[[obstacles]]\nkind = \"box\"\ncenter = [4.5, 3.0]\nsize = [1.0, 6.0]\n\
+                 [[obstacles]]\nkind = \"box\"\ncenter = [{rx}, {}]\nsize = [0.3, 0.1]\n",
+                3.0 - 0.25 - post_gap - 0.05,
+            ));
             let cfg = ExecuteConfig {
                 guard_lookahead_s: look,
                 guard_trend: trend,
                 ..ExecuteConfig::default()
             };
             let dt = 0.05;
-            let object = pose(4.0 - 0.33 - gap, 3.0, 0.0);
-            let robot = Se2::<Global, Robot>::new_unchecked(object.x() - 0.6, object.y(), 0.0);
+            let object = pose(ox, 3.0, 0.0);
+            let robot = Se2::<Global, Robot>::new_unchecked(rx, 3.0, 0.0);
             let world = || Sliding {
-                t: 0.0,
+                t: t0,
                 robot,
                 object,
                 cmd: Action::stop(),
                 velocity: [vx, vy],
-                until_secs: until,
+                until_secs: t0 + until,
                 lag: None,
             };
-            // Record the push as this world moves it: 0.05 m/s for `pushing` steps, then
+            // Record the push as this world moves it: `pushing` steps of commands, then
             // the wait (16 steps in all).
-            let mut actions = vec![Action::new(0.05, 0.0, 0.0).unwrap(); pushing];
+            let mut actions = vec![Action::new(0.05, robot_vy, 0.0).unwrap(); pushing];
             actions.extend(std::iter::repeat_n(Action::stop(), 16 - pushing));
             let mut w = world();
             let (mut robots, mut objects) = (Vec::new(), Vec::new());
@@ -3170,38 +3187,94 @@ mod tests {
     }
 
     proptest::proptest! {
-        /// [`prefer_unstopped`] against brute force: from anywhere in front of a wall, of
-        /// the usable pushes in any order, it gives the first `push_alternatives` the guard
-        /// would let through, in their order, then the first of those it would stop.
+        /// [`prefer_unstopped`] against brute force: of any ranking, whichever of its pushes
+        /// the guard would stop, it gives the first `n` the guard lets through, in their
+        /// order, then the first of those it would stop, `n` in all (or all there are);
+        /// and it asks about no push after the `n`-th that passes.
         #[test]
         fn escape_pushes_the_guard_would_let_through_come_first_in_their_order(
-            gap in 0.0f64..0.8, y in 2.0f64..4.0, yaw in -3.2f64..3.2,
-            n in 1usize..6, seed in 0u64..1000,
+            stopped in proptest::collection::vec(proptest::bool::ANY, 0..12),
+            n in 1usize..6,
         ) {
-            use exp_rrt::synthetic::{KinematicSpec, kinematic_library};
-            use rand::seq::SliceRandom;
-            let lib = kinematic_library(&KinematicSpec::default());
-            let planner = kinematic_planner(
-                "[[obstacles]]\nkind = \"box\"\ncenter = [4.5, 3.0]\nsize = [1.0, 6.0]\n",
-            );
-            let cfg = ExecuteConfig { push_alternatives: n, ..ExecuteConfig::default() };
-            let from = pose(4.0 - 0.47 - gap, y, yaw);
-            let mut ranked = planner.usable_experiences();
-            ranked.shuffle(&mut exp_core::rng::rng_from_seed(seed));
-            let got = prefer_unstopped(ranked.iter().copied(), (&planner, &lib), &from, &cfg)
-                .unwrap();
-            let stops = |id: u32| {
-                PushGuard::trips_on_replay(&planner, &lib.get(id).unwrap().sequence, &from, &cfg)
-            };
-            let want: Vec<u32> = ranked
+            let ranked: Vec<usize> = (0..stopped.len()).collect();
+            let mut asked = Vec::new();
+            let got = prefer_unstopped(ranked.iter().copied(), n, |i| {
+                asked.push(i);
+                Ok(stopped[i])
+            })
+            .unwrap();
+            let want: Vec<usize> = ranked
                 .iter()
                 .copied()
-                .filter(|&id| !stops(id))
-                .chain(ranked.iter().copied().filter(|&id| stops(id)))
+                .filter(|&i| !stopped[i])
+                .chain(ranked.iter().copied().filter(|&i| stopped[i]))
                 .take(n)
                 .collect();
-            proptest::prop_assert_eq!(got, want);
+            proptest::prop_assert_eq!(&got, &want);
+            let last_needed = ranked
+                .iter()
+                .copied()
+                .filter(|&i| !stopped[i])
+                .nth(n - 1)
+                .map_or(ranked.len(), |i| i + 1);
+            proptest::prop_assert_eq!(asked, ranked[..last_needed].to_vec());
         }
+    }
+
+    /// An escape push passes over the best-ranked pushes the guard would stop on their
+    /// recordings for the first it would let through, and with
+    /// [`ExecuteConfig::escape_prefers_unstopped`] off makes the best-ranked one: from
+    /// 0.85 m before a wall, with the goal beyond it, the pushes toward the wall rank first
+    /// (as far from the wall as those away from it, up to the escape's 0.5 m, and nearer the
+    /// goal), and a 5 s look-ahead reaches the wall from them.
+    #[test]
+    fn an_escape_push_passes_over_those_the_guard_would_stop_on_their_recordings() {
+        use exp_rrt::synthetic::{KinematicSpec, kinematic_library};
+        let lib = kinematic_library(&KinematicSpec::default());
+        let planner = kinematic_planner(
+            "[[obstacles]]\nkind = \"box\"\ncenter = [6.5, 3.0]\nsize = [1.0, 6.0]\n",
+        );
+        let object = pose(6.0 - 0.33 - 0.85, 3.0, 0.0);
+        let goal = pose(7.5, 3.0, 0.0);
+        let escape = |screen: bool| {
+            let cfg = ExecuteConfig {
+                escape_prefers_unstopped: screen,
+                guard_lookahead_s: Some(5.0),
+                ..ExecuteConfig::default()
+            };
+            let mut world = Sliding {
+                t: 0.0,
+                robot: Se2::new_unchecked(1.0, 1.0, 0.0),
+                object,
+                cmd: Action::stop(),
+                velocity: [0.0, 0.0],
+                until_secs: 0.0,
+                lag: None,
+            };
+            let (id, outcome) = escape_push(
+                &mut world,
+                (&planner, &planner),
+                &lib,
+                &goal,
+                &[],
+                &cfg,
+                &mut exp_core::rng::rng_from_seed(5),
+                &mut crate::control::NoObserver,
+            )
+            .unwrap()
+            .expect("an escape push");
+            assert!(matches!(outcome, PushOutcome::Pushed(_)), "{outcome:?}");
+            let stops =
+                PushGuard::trips_on_replay(&planner, &lib.get(id).unwrap().sequence, &object, &cfg);
+            (id, stops)
+        };
+        let (best, best_stops) = escape(false);
+        assert!(
+            best_stops,
+            "the set-up: the best-ranked push {best} is one the guard stops"
+        );
+        let (screened, screened_stops) = escape(true);
+        assert!(!screened_stops && screened != best, "{screened}");
     }
 
     /// After a push the robot backs off until its disc keeps the transit's object clearance,
