@@ -2717,15 +2717,7 @@ mod tests {
         // The robot's commanded speed at each tick, with its distance from the push start,
         // and whether it arrived by the drive-in.
         let travel = |planner: &ExpRrtPlanner| {
-            let mut world = Sliding {
-                t: 0.0,
-                robot: Se2::new_unchecked(1.0, 5.0, 0.0),
-                object,
-                cmd: Action::stop(),
-                velocity: [0.0, 0.0],
-                until_secs: 0.0,
-                lag: None,
-            };
+            let mut world = Sliding::still(Se2::new_unchecked(1.0, 5.0, 0.0), object);
             let dt = cfg.drive.dt_secs;
             let pushing = vec![Action::new(0.01, 0.0, 0.0).unwrap(); 3];
             let seq =
@@ -3027,6 +3019,21 @@ mod tests {
         lag: Option<[f64; 2]>,
     }
 
+    impl Sliding {
+        /// At time 0, with an object that never moves and a robot that does not lag.
+        fn still(robot: Se2<Global, Robot>, object: Se2<Global, Object>) -> Self {
+            Self {
+                t: 0.0,
+                robot,
+                object,
+                cmd: Action::stop(),
+                velocity: [0.0; 2],
+                until_secs: 0.0,
+                lag: None,
+            }
+        }
+    }
+
     impl World for Sliding {
         type Error = std::convert::Infallible;
         fn observe(&self) -> exp_core::Observation {
@@ -3242,15 +3249,7 @@ mod tests {
                 guard_lookahead_s: Some(5.0),
                 ..ExecuteConfig::default()
             };
-            let mut world = Sliding {
-                t: 0.0,
-                robot: Se2::new_unchecked(1.0, 1.0, 0.0),
-                object,
-                cmd: Action::stop(),
-                velocity: [0.0, 0.0],
-                until_secs: 0.0,
-                lag: None,
-            };
+            let mut world = Sliding::still(Se2::new_unchecked(1.0, 1.0, 0.0), object);
             let (id, outcome) = escape_push(
                 &mut world,
                 (&planner, &planner),
@@ -3396,15 +3395,7 @@ mod tests {
         assert!(padded.robot_object_gap(&robot, &object) == 0.0);
         // Whether the robot turned before its disc was clear of the (padded) object.
         let leave = |to: Se2<Global, Robot>| {
-            let mut world = Sliding {
-                t: 0.0,
-                robot,
-                object,
-                cmd: Action::stop(),
-                velocity: [0.0; 2],
-                until_secs: 0.0,
-                lag: None,
-            };
+            let mut world = Sliding::still(robot, object);
             let now = world.observe();
             let mut turned_close = false;
             let mut observer = |o: &exp_core::Observation, _: &Action| {
