@@ -102,14 +102,14 @@ pub struct ExecuteConfig {
     /// space) of the plan's next pose. Default 0.4: more than the goal tolerance, so a plan
     /// still ends in or near the goal region; the remaining pushes are re-checked for safety
     /// from where the object really is before each one.
-    /// Measured on the benchmark's 720 runs (seeds 1-3, at 91fde91's method; docs/results.md),
-    /// 0.4 m and 25 deg against 0.3 m and 20 deg: 590 successes against 588 (34 won, 32
-    /// lost), 9.19 re-plans per run against 12.11, the same one contact (seed 3, an escape
-    /// push's coast). The maze lost 10 of its 120 runs (52 reached the goal against 62), the
-    /// other maps gained 12: in its narrow corridors a plan followed from farther off more
-    /// often strands the object against a wall. 0.5 m and 30 deg (seed 1): 189 of 240
-    /// against 196, 8.50 re-plans. (Before the guard, at e38c04b, a looser bound cost
-    /// collisions.)
+    ///
+    /// Measured on the benchmark's 720 runs (seeds 1-3, with 91fde91's method;
+    /// docs/results.md), 0.4 m and 25 deg against 0.3 m and 20 deg: 590 successes against
+    /// 588 (34 won, 32 lost), 9.19 re-plans per run against 12.11, and one contact in
+    /// both (seed 3, the same trial: an escape push's coast). The maze lost 10 of its 120
+    /// runs (52 reached the goal against 62), the other maps gained 12. 0.5 m and 30 deg
+    /// (seed 1): 189 of 240 against 0.3 m's 196 (0.4 m: 198), 8.50 re-plans, no contact.
+    /// (Before the guard, at e38c04b, a looser bound cost collisions.)
     pub drift_m: f64,
     /// ... or turned farther than this from it, radians. Default 25 deg (see
     /// [`ExecuteConfig::drift_m`]).
