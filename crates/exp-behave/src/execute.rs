@@ -3345,13 +3345,8 @@ mod tests {
         let object = pose(4.0, 3.0, 0.0);
         let robot = Se2::<Global, Robot>::new_unchecked(4.0 - 0.33 - 0.25 - 0.005, 3.0, 0.0);
         let mut world = Sliding {
-            t: 0.0,
-            robot,
-            object,
-            cmd: Action::stop(),
-            velocity: [0.0; 2],
-            until_secs: 0.0,
             lag: Some([0.0; 2]),
+            ..Sliding::still(robot, object)
         };
         let here = world.observe();
         let d = backoff_distance(&planner, &here, &cfg);
