@@ -2315,6 +2315,7 @@ fn plan_with(
             found = planned.is_ok(),
             rejoin = max_nodes.is_some(),
             ms = attempt.elapsed().as_secs_f64() * 1e3,
+            error = planned.as_ref().err().map(|e| exp_core::ErrorChain(e).to_string()),
             "plan attempt"
         );
         match planned {
