@@ -104,7 +104,7 @@ pub struct ExecuteConfig {
     /// from where the object really is before each one.
     ///
     /// Measured on the benchmark's 720 runs (seeds 1-3, with 91fde91's method;
-    /// docs/results.md), 0.4 m and 25 deg against 0.3 m and 20 deg: 590 successes against
+    /// docs/results-history.md), 0.4 m and 25 deg against 0.3 m and 20 deg: 590 successes against
     /// 588 (34 won, 32 lost), 9.19 re-plans per run against 12.11, and one contact in
     /// both (seed 3, the same trial: an escape push's coast). The maze lost 10 of its 120
     /// runs (52 reached the goal against 62), the other maps gained 12. 0.5 m and 30 deg
@@ -121,7 +121,7 @@ pub struct ExecuteConfig {
     /// escaped along a cluttered way takes up to three times that. Measured on the 240-pair
     /// benchmark against 200 pushes and 60 re-plans: of the 10 runs a limit ended, 6 now
     /// reach the goal (with 205-245 pushes) and the other 4 still fail, later (2 at the
-    /// re-plan limit, 2 with no plan); no other run changes (docs/results.md).
+    /// re-plan limit, 2 with no plan); no other run changes (docs/results-history.md).
     pub max_pushes: usize,
     /// Goal distance tolerance, metres (paper: 0.2).
     pub goal_tolerance_m: f64,
@@ -259,7 +259,7 @@ pub struct ExecuteConfig {
     /// ended).
     ///
     /// Measured on the benchmark's 480 runs (seeds 1 and 2, at d9ae191, against 0a75450's
-    /// runs of the same method re-planning after every stop; docs/results.md): 387
+    /// runs of the same method re-planning after every stop; docs/results-history.md): 387
     /// successes against 379
     /// (18 won, 10 lost), no contact against 1, and 10.8 re-plans per run against 13.8.
     /// Going on trusts the library again right where it was just wrong, and a world can
@@ -275,7 +275,7 @@ pub struct ExecuteConfig {
     /// distance at the next (`true`, the default; with a look-ahead). The guard acts on an
     /// observation a control period old, and a push stopped one period late can be one
     /// too many: in the benchmark (the shopping cart in the warehouse, trial 6, at c189e07;
-    /// docs/results.md), a cart whose fixed wheels turned a push into a faster roll, and
+    /// docs/results-history.md), a cart whose fixed wheels turned a push into a faster roll, and
     /// turned it, swung its way ahead from 13 cm to 6 cm from a shelf in one 50 ms step and
     /// into it in the next; the guard stopped it then, and it rolled on into the shelf.
     /// The clearance ahead is measured up to 10 cm beyond the guard distance for the
@@ -296,7 +296,7 @@ pub struct ExecuteConfig {
     /// pushes in a row, its centre 26 cm nearer the wall, and the last one touched it.
     /// Measured on the benchmark's 240 runs (seed 1, d8fca06 against the same method
     /// with this off): 33 runs made a guarded escape push, and 1 of them reached the goal
-    /// afterwards (docs/results.md).
+    /// afterwards (docs/results-history.md).
     #[serde(default = "default_true")]
     pub end_after_guarded_escape: bool,
     /// An escape push does not use an experience the guard stopped since the object last
@@ -304,7 +304,7 @@ pub struct ExecuteConfig {
     /// here its object, or its robot, heads into the furniture, and the object rests nearer
     /// that furniture now.
     /// In the benchmark (the tray cart in the maze, trial 1, at 0a75450, which re-planned
-    /// after every guarded stop; docs/results.md) the escape push after a guarded push was
+    /// after every guarded stop; docs/results-history.md) the escape push after a guarded push was
     /// the same experience from 20 cm farther along; the guard stopped it too, and the cart
     /// rolled on into the map's edge. With the rule that run ends without a contact. Where
     /// every push the escape checks pass is one of those stopped, no escape is made and
@@ -324,7 +324,7 @@ pub struct ExecuteConfig {
     /// ends the run ([`ExecuteConfig::end_after_guarded_escape`]). The recording is one
     /// outcome of the push, not its mean, so a push that passes may still be stopped.
     /// Measured on the benchmark's 720 runs (seeds 1-3, against the same method without
-    /// it; docs/results.md): 588 successes against 586 (4 won, 2 lost), 75 runs ended at
+    /// it; docs/results-history.md): 588 successes against 586 (4 won, 2 lost), 75 runs ended at
     /// a guarded escape against 82, the same one contact (seed 3, an escape push's coast).
     /// It changed 13 of seed 1's runs: in one an escape now gets out and the run reaches
     /// the goal; 9 still end at a guarded escape, a few pushes sooner or later, and 3 with
@@ -347,7 +347,7 @@ pub struct ExecuteConfig {
     /// toward a wall unlike their learned outcomes, the re-plan after the stop rejoined
     /// the plan along the wall and the object coasted into it).
     ///
-    /// Measured on the benchmark (seed 1, 240 runs; docs/results.md has seed 2) against
+    /// Measured on the benchmark (seed 1, 240 runs; docs/results-history.md has seed 2) against
     /// the same method re-planning from scratch (the `no-rejoin` variant): 80.0% success
     /// against 81.7%, 0 contacts both, but more re-plans per run (12.8 against 10.5),
     /// since the pushes after the junction go where the object already drifted off once.
@@ -363,7 +363,7 @@ pub struct ExecuteConfig {
     /// robot's first transit and, where that fails, without: up to two searches per
     /// planner. The plan's remaining steps are then executed under the checks of the
     /// planner that found the way back, which may be narrower than theirs. Measured on
-    /// the benchmark (seed 1, docs/results.md), rejoining with the plan's own planner
+    /// the benchmark (seed 1, docs/results-history.md), rejoining with the plan's own planner
     /// only, with it and the narrower ones, or with it and the wider ones gave 77.5%,
     /// 80.0% and 77.5% success with 1, 1 and 2 contacts, against 80.8% and none.
     #[serde(default = "default_rejoin_max_nodes")]
@@ -383,7 +383,7 @@ pub const DEFAULT_LOOKAHEAD_SECS: f64 = 1.0;
 /// the long ones: an experience keeps one of its replays' trajectories, and in the
 /// benchmark's runs the tray cart's coasts into furniture took 1.45-1.65 s at their
 /// speed against the library's 95th percentile of 1.38 s. Measured on the benchmark's
-/// tray-cart runs (60 per seed; docs/results.md), factors 1, 1.5 and 2 gave 3, 2 and 0
+/// tray-cart runs (60 per seed; docs/results-history.md), factors 1, 1.5 and 2 gave 3, 2 and 0
 /// collisions with seed 1 (31, 35 and 35 successes) and 3, 1 and 0 with seed 2 (31, 35
 /// and 33); the straight look-ahead at factor 1 gave 4 and 5 (30 and 32).
 pub const LOOKAHEAD_FACTOR: f64 = 2.0;
@@ -649,6 +649,18 @@ pub enum Event {
         /// before it was recorded.
         #[serde(default)]
         drive_in: bool,
+    },
+    /// No planner found a plan from `object` ([x, y, yaw]). The run ends there
+    /// ([`Failure::NoPlan`]) unless an escape push follows ([`ExecuteConfig::escape`]).
+    PlanFailed {
+        /// World time, seconds.
+        time_secs: f64,
+        /// Object pose the planners started from.
+        object: [f64; 3],
+        /// Time spent on every planner's attempts, milliseconds.
+        plan_time_ms: f64,
+        /// The last planner's error.
+        reason: String,
     },
     /// A re-plan was triggered at `object`.
     Replan {
@@ -2256,6 +2268,12 @@ fn timed_plan(
             Some((plan, index, with_transit))
         }
         Err(reason) => {
+            report.events.push(Event::PlanFailed {
+                time_secs: obs.time_secs,
+                object: obs.object.to_array(),
+                plan_time_ms: ms,
+                reason: reason.clone(),
+            });
             report.failure = Some(Failure::NoPlan { reason });
             None
         }
@@ -2315,7 +2333,10 @@ fn plan_with(
             found = planned.is_ok(),
             rejoin = max_nodes.is_some(),
             ms = attempt.elapsed().as_secs_f64() * 1e3,
-            error = planned.as_ref().err().map(|e| exp_core::ErrorChain(e).to_string()),
+            error = planned
+                .as_ref()
+                .err()
+                .map(|e| exp_core::ErrorChain(e).to_string()),
             "plan attempt"
         );
         match planned {

@@ -26,7 +26,10 @@ enum BenchCommand {
     /// every map with re-planning, with ablations; write JSON, Markdown, PNG plots and OMPL
     /// benchmark logs.
     ///
-    /// Example (full run): `exp bench eval --trials 10 --jobs 2 --out bench-out`
+    /// Example (the full benchmark, 240 runs, about 3 minutes on 2 cores):
+    /// `exp bench eval --trials 10 --jobs 2 --variants full --out bench-out`; the
+    /// ablations, every configuration on the first 3 pairs of each object and map (about
+    /// 16 minutes): `exp bench eval --trials 3 --jobs 2 --out ablations`
     Eval(EvalArgs),
     /// Compare two `bench eval` runs trial by trial: both sides' figures over the trials
     /// they share, and the runs won, lost and changed (the runs must share the seed, so
@@ -229,6 +232,12 @@ fn compare(a: &CompareArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The first name that comes again in `names`.
+fn first_repeat<'a>(names: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    let mut seen = std::collections::BTreeSet::new();
+    names.into_iter().find(|n| !seen.insert(*n))
+}
+
 /// The configurations `--variants` names, or every one of [`Variant::ALL`] without it.
 fn eval_variants(a: &EvalArgs) -> anyhow::Result<Vec<Variant>> {
     match &a.variants {
@@ -240,6 +249,13 @@ fn eval_variants(a: &EvalArgs) -> anyhow::Result<Vec<Variant>> {
 fn eval(a: &EvalArgs) -> anyhow::Result<()> {
     let variants = eval_variants(a)?;
     anyhow::ensure!(!variants.is_empty(), "--variants is empty");
+    anyhow::ensure!(
+        a.trials >= 1,
+        "--trials must be at least 1 (start/goal pairs per object and map)"
+    );
+    if let Some(v) = first_repeat(variants.iter().map(|v| v.name())) {
+        anyhow::bail!("--variants names `{v}` twice: each trial would run twice");
+    }
     let maps = load_maps(&a.maps)?;
     let jobs = a
         .jobs
@@ -256,15 +272,23 @@ fn eval(a: &EvalArgs) -> anyhow::Result<()> {
         ..ExploreConfig::default()
     };
 
+    let specs = a
+        .objects
+        .iter()
+        .map(|name| ObjectSpec::resolve(name))
+        .collect::<Result<Vec<_>, _>>()?;
+    if let Some(name) = first_repeat(specs.iter().map(|s| s.name.as_str())) {
+        anyhow::bail!("--objects names `{name}` twice: each of its trials would run twice");
+    }
     let mut subjects = Vec::new();
-    for name in &a.objects {
-        let spec = ObjectSpec::resolve(name).with_context(|| format!("unknown object `{name}`"))?;
+    for spec in specs {
         let cached = a
             .libraries
             .as_ref()
             .map(|d| d.join(format!("{}.mcap", spec.name)));
         let library = match &cached {
-            Some(p) if p.exists() => exp_store::load_library(p).context("cannot read library")?,
+            Some(p) if p.exists() => exp_store::load_library(p)
+                .with_context(|| format!("cannot read the library {}", p.display()))?,
             _ => {
                 let pb = progress::bar(
                     planned_runs(&explore) as u64,
@@ -284,7 +308,10 @@ fn eval(a: &EvalArgs) -> anyhow::Result<()> {
                 lib
             }
         };
-        exp_lab::run::check_library(&spec, &library)?;
+        exp_lab::run::check_library(&spec, &library).with_context(|| match &cached {
+            Some(p) => format!("cannot use the library {}", p.display()),
+            None => "cannot use the learned library".to_owned(),
+        })?;
         subjects.push(Subject { spec, library });
     }
     let learn_secs = started.elapsed().as_secs_f64();

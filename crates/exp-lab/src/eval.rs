@@ -252,14 +252,16 @@ pub struct TrialResult {
     pub direct_arrivals: usize,
     /// Object or robot contacts with obstacles or bounds.
     pub collisions: usize,
-    /// Whether the first plan was found.
+    /// Whether the run's first planning, from the start, found a plan. An escape push
+    /// after one that found none can lead to plans later; they do not count here.
     pub first_plan_found: bool,
-    /// Time of the first plan, milliseconds.
+    /// Time of the run's first planning, from the start, found or not, milliseconds (NaN,
+    /// `null` in JSON, for a trial that did not start).
     #[serde(deserialize_with = "nan_from_null")]
     pub first_plan_ms: f64,
-    /// Every plan's time, milliseconds.
+    /// Every plan's time, milliseconds: the plans found, not the plannings that found none.
     pub plan_times_ms: Vec<f64>,
-    /// Exp-RRT nodes of the first plan.
+    /// Exp-RRT nodes of the first plan (0 when the first planning found none).
     pub first_plan_nodes: usize,
     /// Distance to the goal at the end, metres.
     #[serde(deserialize_with = "nan_from_null")]
@@ -321,11 +323,23 @@ impl TrialResult {
     }
 }
 
+/// The run's first planning, from the start: whether it found a plan, and its time in
+/// milliseconds. An escape push may follow one that found none; the plans after it are not
+/// plans from the start.
+fn first_planning(events: &[Event]) -> Option<(bool, f64)> {
+    events.iter().find_map(|e| match e {
+        Event::Planned { plan_time_ms, .. } => Some((true, *plan_time_ms)),
+        Event::PlanFailed { plan_time_ms, .. } => Some((false, *plan_time_ms)),
+        _ => None,
+    })
+}
+
 /// Draws the problems of one map for one object, from the seed and the map's name (not its
 /// place in the list: a `--maps` directory holding fewer of the maps draws the same
 /// problems for each). The streams are named (`problems <map>`, `world <object>`, and
 /// `exp bench eval`'s `learn <object>`), so that a map and an object of the same name
-/// draw unrelated ones.
+/// draw unrelated ones. A map with fewer such pairs than `cfg.trials` gives fewer
+/// problems, with a warning logged.
 #[must_use]
 pub fn problems(map: &Map, subject: &Subject, cfg: &EvalConfig) -> Vec<Problem> {
     let spec = ProblemSpec {
@@ -334,7 +348,17 @@ pub fn problems(map: &Map, subject: &Subject, cfg: &EvalConfig) -> Vec<Problem> 
         seed: substream_seed(cfg.seed, name_index(&format!("problems {}", map.name))),
         ..ProblemSpec::default()
     };
-    draw_problems(map, &subject.library.object_footprint, &spec)
+    let drawn = draw_problems(map, &subject.library.object_footprint, &spec);
+    if drawn.len() < cfg.trials {
+        tracing::warn!(
+            object = %subject.spec.name,
+            map = %map.name,
+            drawn = drawn.len(),
+            asked = cfg.trials,
+            "the map has fewer start/goal pairs for the object than trials asked for"
+        );
+    }
+    drawn
 }
 
 /// The seed of the world and planner of trial `trial` of `object` on `map`: from the names,
@@ -401,7 +425,12 @@ pub fn evaluate(
                     _ => None,
                 })
                 .collect();
-            let first = out.report.plans.first();
+            let first_attempt = first_planning(&out.report.events);
+            let first = out
+                .report
+                .plans
+                .first()
+                .filter(|_| first_attempt.is_some_and(|(found, _)| found));
             let mut replan_reasons = BTreeMap::new();
             for e in &out.report.events {
                 if let Event::Replan { reason, .. } = e {
@@ -428,7 +457,7 @@ pub fn evaluate(
                 direct_arrivals: out.report.direct_arrivals,
                 collisions: out.collisions,
                 first_plan_found: first.is_some(),
-                first_plan_ms: plan_times_ms.first().copied().unwrap_or(f64::NAN),
+                first_plan_ms: first_attempt.map_or(f64::NAN, |(_, ms)| ms),
                 first_plan_nodes: first.map_or(0, |p| p.stats.nodes),
                 plan_times_ms,
                 final_dist_m: out.report.final_dist_m,
@@ -665,6 +694,17 @@ pub fn markdown(rep: &Report) -> String {
     s
 }
 
+/// A REAL field of an OMPL benchmark log: empty, which its parser stores as NULL, when
+/// there is no value (a trial that did not start has no planning time); `NaN` would be
+/// stored as text.
+fn ompl_real(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x:.6}")
+    } else {
+        String::new()
+    }
+}
+
 /// Per-run results in OMPL's benchmark log format (the optional version and CPU-info
 /// lines left out, so that old and new versions of the parser read it) (the one `ompl_benchmark_statistics.py`
 /// turns into a Planner Arena database): one experiment per object and map, one "planner"
@@ -706,7 +746,7 @@ pub fn ompl_logs(
         let _ = writeln!(s, "0 seconds per run");
         let _ = writeln!(s, "0 MB per run");
         let _ = writeln!(s, "{runs} runs per planner");
-        let _ = writeln!(s, "{total:.6} seconds spent to collect the data");
+        let _ = writeln!(s, "{:.6} seconds spent to collect the data", total + 0.0);
         let _ = writeln!(s, "0 enum types");
         let _ = writeln!(s, "{} planners", variants.len());
         for (variant, rs) in variants {
@@ -731,16 +771,17 @@ pub fn ompl_logs(
             for r in rs {
                 let _ = writeln!(
                     s,
-                    "{}; {:.6}; {}; {:.6}; {}; {}; {}; {}; {:.6}; ",
+                    "{}; {:.6}; {}; {:.6}; {}; {}; {}; {}; {}; ",
                     r.collisions,
                     r.final_dist_m,
                     r.first_plan_nodes,
-                    r.plan_times_ms.iter().sum::<f64>() / 1e3,
+                    // + 0.0: an empty sum is -0.0, written "-0.000000".
+                    r.plan_times_ms.iter().sum::<f64>() / 1e3 + 0.0,
                     r.pushes,
                     r.replans,
                     u8::from(r.first_plan_found),
                     u8::from(r.success),
-                    r.first_plan_ms / 1e3,
+                    ompl_real(r.first_plan_ms / 1e3),
                 );
             }
             s.push_str(".\n");
@@ -748,4 +789,89 @@ pub fn ompl_logs(
         out.insert(format!("{object}_{map}.log"), s);
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn planned(ms: f64) -> Event {
+        Event::Planned {
+            time_secs: 0.0,
+            object: [0.0; 3],
+            steps: 3,
+            plan_time_ms: ms,
+            rejoined: false,
+        }
+    }
+
+    fn failed(ms: f64) -> Event {
+        Event::PlanFailed {
+            time_secs: 0.0,
+            object: [0.0; 3],
+            plan_time_ms: ms,
+            reason: "the tree cannot grow".to_owned(),
+        }
+    }
+
+    /// A plan found only after an escape push that followed a failed first planning is no
+    /// first plan; the failed planning's time is the first planning's time.
+    #[test]
+    fn the_first_planning_is_the_one_from_the_start_found_or_not() {
+        let replan = Event::Replan {
+            time_secs: 1.0,
+            reason: exp_behave::execute::ReplanReason::Escaped,
+            object: [0.0; 3],
+        };
+        assert_eq!(first_planning(&[]), None);
+        assert_eq!(
+            first_planning(&[planned(4.0), failed(9.0)]),
+            Some((true, 4.0))
+        );
+        assert_eq!(
+            first_planning(&[failed(9.0), replan, planned(4.0)]),
+            Some((false, 9.0))
+        );
+    }
+
+    /// A trial without a planning time (it did not start) and without plans writes an
+    /// empty `time` (NULL for OMPL's parser), not `NaN`, and a total of 0, not -0.
+    #[test]
+    fn an_ompl_log_writes_no_nan_and_no_negative_zero() {
+        let r = TrialResult {
+            object: "chair".to_owned(),
+            map: "hall".to_owned(),
+            trial: 0,
+            variant: Variant::Full,
+            start: [1.0, 2.0, 0.0],
+            goal: [9.0, 2.0, 0.0],
+            success: false,
+            replans: 0,
+            pushes: 0,
+            tracking_pushes: 0,
+            rejoins: 0,
+            guarded_pushes: 0,
+            direct_arrivals: 0,
+            collisions: 0,
+            first_plan_found: false,
+            first_plan_ms: f64::NAN,
+            plan_times_ms: Vec::new(),
+            first_plan_nodes: 0,
+            final_dist_m: 8.0,
+            final_yaw_rad: 0.0,
+            failure: Some("not started".to_owned()),
+            sim_secs: 0.0,
+            final_object: [1.0, 2.0, 0.0],
+            replan_reasons: BTreeMap::new(),
+            world_seed: 7,
+        };
+        let logs = ompl_logs(&[r], 1, "host", "2026-12-18 00:00:00");
+        let log = &logs["chair_hall.log"];
+        assert!(!log.contains("NaN") && !log.contains("-0.0"), "{log}");
+        let row = log
+            .lines()
+            .find(|l| l.starts_with("0; "))
+            .expect("the run's row");
+        assert_eq!(row, "0; 8.000000; 0; 0.000000; 0; 0; 0; 0; ; ", "{log}");
+    }
 }

@@ -39,13 +39,13 @@ pub struct RunOptions {
     /// checks pass, preferably one after which some push passes the
     /// planners' checks, then the one that ends farthest from the obstacles.
     /// Measured side by side on the 240-pair benchmark (its earlier, index-keyed draw; see
-    /// docs/results.md): without the
+    /// docs/results-history.md): without the
     /// floor in the escape checks 75.0% success and 61 collisions, with it 74.6% and 56,
     /// against 70.4% and 41 without escapes (before the robot's own collisions were fixed).
     pub escape_sigma: Option<exp_core::SigmaParams>,
     /// The simulator.
     pub sim: SimConfig,
-    /// The planner (the 240-pair figures below are from docs/results.md, measured on the
+    /// The planner (the 240-pair figures below are from docs/results-history.md, measured on the
     /// benchmark's earlier, index-keyed draw of problems). Default: the paper's settings
     /// but at most 12,000 nodes per plan
     /// (not 33,750): execution re-plans from wherever the object is, often a dozen times
@@ -84,7 +84,7 @@ pub struct RunOptions {
     /// only, and a cart that ends as far out in position and heading at once (2.1 sigma in
     /// each), as likely as a sigma point, was never checked. Measured side by side on the
     /// 240 pairs of the present draw (401fc13's), seeds 1 and 2 (480 runs; see
-    /// docs/results.md): collisions 20 -> 12, runs with one 16 -> 11, success 374 -> 381
+    /// docs/results-history.md): collisions 20 -> 12, runs with one 16 -> 11, success 374 -> 381
     /// runs, guarded stops 159 -> 94.
     /// `--variants seven-sigma` measures it off.
     pub planner: ExpRrtConfig,

@@ -218,6 +218,43 @@ fn bad_inputs_get_one_clear_line_and_a_failure_code() {
         run_args(&corrupt, &room(), "1.5,2,0", "7.5,2.5,0"),
         "corrupt.mcap",
     );
+    // The benchmark: no trials, a name given twice, a library for another object (named).
+    let maps = dir.join("bad-input-maps");
+    std::fs::create_dir_all(&maps).expect("dir");
+    std::fs::copy(room(), maps.join("room.toml")).expect("copy map");
+    let libs = dir.join("bad-input-libs");
+    std::fs::create_dir_all(&libs).expect("dir");
+    std::fs::copy(&lib, libs.join("stool.mcap")).expect("copy lib");
+    let bench = |extra: &[&str]| {
+        let mut args: Vec<String> = ["bench", "eval", "--maps"]
+            .iter()
+            .map(|s| (*s).to_owned())
+            .collect();
+        args.push(maps.display().to_string());
+        args.push("--libraries".to_owned());
+        args.push(libs.display().to_string());
+        args.extend(extra.iter().map(|s| (*s).to_owned()));
+        args
+    };
+    check(bench(&["--trials", "0"]), "--trials must be at least 1");
+    check(
+        bench(&["--objects", "chair,stool,chair", "--trials", "1"]),
+        "--objects names `chair` twice",
+    );
+    check(
+        bench(&["--objects", "chair", "--variants", "full,no-sigma,full"]),
+        "--variants names `full` twice",
+    );
+    check(
+        bench(&["--objects", "stool", "--trials", "1"]),
+        "stool.mcap: the library is for `chair`, not for `stool`",
+    );
+    let out = exp()
+        .args(bench(&["--objects", "sofa"]))
+        .output()
+        .expect("run exp");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.matches("unknown object").count(), 1, "{err}");
 }
 
 #[test]

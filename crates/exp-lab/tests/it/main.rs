@@ -237,6 +237,25 @@ fn an_object_hemmed_in_a_narrow_passage_is_moved_on_by_escape_pushes() {
         "{:?}",
         out.report.failure
     );
+    // The failed planning is an event of its own, with its time and the same reason.
+    match (out.report.events.as_slice(), &out.report.failure) {
+        (
+            [
+                Event::PlanFailed {
+                    plan_time_ms,
+                    reason,
+                    object,
+                    ..
+                },
+            ],
+            Some(Failure::NoPlan { reason: why }),
+        ) => {
+            assert!(plan_time_ms.is_finite() && *plan_time_ms > 0.0);
+            assert_eq!(reason, why);
+            assert_eq!(*object, start.to_array());
+        }
+        other => panic!("{other:?}"),
+    }
 
     let with_escape = RunOptions {
         escape_sigma: RunOptions::default().escape_sigma,
@@ -258,6 +277,11 @@ fn an_object_hemmed_in_a_narrow_passage_is_moved_on_by_escape_pushes() {
         })
         .collect();
     assert!(!escapes.is_empty(), "{report:?}");
+    // The run began with a planning that found nothing, before the first escape push.
+    assert!(
+        matches!(report.events.first(), Some(Event::PlanFailed { .. })),
+        "{report:?}"
+    );
     assert!(
         report.events.iter().any(|e| matches!(
             e,
