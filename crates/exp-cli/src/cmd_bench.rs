@@ -287,8 +287,9 @@ fn eval(a: &EvalArgs) -> anyhow::Result<()> {
             .as_ref()
             .map(|d| d.join(format!("{}.mcap", spec.name)));
         let library = match &cached {
-            Some(p) if p.exists() => exp_store::load_library(p)
-                .with_context(|| format!("cannot read the library {}", p.display()))?,
+            Some(p) if p.exists() => {
+                exp_store::load_library(p).context("cannot read the library")?
+            }
             _ => {
                 let pb = progress::bar(
                     planned_runs(&explore) as u64,

@@ -41,8 +41,7 @@ pub struct LearnArgs {
 }
 
 pub fn run(a: &LearnArgs) -> anyhow::Result<()> {
-    let spec =
-        ObjectSpec::resolve(&a.object).with_context(|| format!("unknown object `{}`", a.object))?;
+    let spec = ObjectSpec::resolve(&a.object)?;
     anyhow::ensure!(a.replays >= 1, "--replays must be at least 1");
     anyhow::ensure!(a.directions >= 1, "--directions must be at least 1");
     let cfg = ExploreConfig {

@@ -56,8 +56,7 @@ pub struct RunArgs {
 }
 
 pub fn run(a: &RunArgs) -> anyhow::Result<()> {
-    let spec =
-        ObjectSpec::resolve(&a.object).with_context(|| format!("unknown object `{}`", a.object))?;
+    let spec = ObjectSpec::resolve(&a.object)?;
     let mut library = exp_store::load_library(&a.library).context("cannot read library")?;
     let map = Map::load(&a.map).context("cannot load the map")?;
     let variant = crate::args::parse_variant(&a.variant)?;

@@ -11,6 +11,12 @@
 //! did not change make the same plans in the same order, and their times pair up plan by
 //! plan ([`PlanTimeRatio`]). On a shared machine the ratio's median, measured with both
 //! builds run at the same time, is steadier than the two runs' medians measured apart.
+//!
+//! A run's first plan is the one its first planning found from the start since d7b2bcc;
+//! before, a plan found after escape pushes that followed a failed first planning counted
+//! too. Comparing a results.json written before that commit with one written after lists
+//! such runs as changed (their `first_plan_found` and `first_plan_nodes` differ) though
+//! they went push for push the same (2 of the benchmark's 240 runs on seed 1).
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;

@@ -493,7 +493,7 @@ pub struct Summary {
     pub plan_time_ms_p50: f64,
     /// 95th percentile of planning time, milliseconds.
     pub plan_time_ms_p95: f64,
-    /// Median nodes of the first plans.
+    /// Median nodes of the first plans, over the runs whose first planning found one.
     pub nodes_p50: f64,
     /// Median final distance to the goal, metres.
     pub final_dist_m_p50: f64,
