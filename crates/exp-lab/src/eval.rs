@@ -323,15 +323,21 @@ impl TrialResult {
     }
 }
 
-/// The run's first planning, from the start: whether it found a plan, and its time in
-/// milliseconds. An escape push may follow one that found none; the plans after it are not
-/// plans from the start.
-fn first_planning(events: &[Event]) -> Option<(bool, f64)> {
-    events.iter().find_map(|e| match e {
+/// The run's first planning, from the start: whether it found a plan, its time in
+/// milliseconds (NaN when the run never planned) and the plan's Exp-RRT nodes (0 when it
+/// found none). An escape push may follow a planning that found none; the plans after it
+/// are not plans from the start.
+fn first_planning(report: &exp_behave::execute::ExecutionReport) -> (bool, f64, usize) {
+    let first = report.events.iter().find_map(|e| match e {
         Event::Planned { plan_time_ms, .. } => Some((true, *plan_time_ms)),
         Event::PlanFailed { plan_time_ms, .. } => Some((false, *plan_time_ms)),
         _ => None,
-    })
+    });
+    match first {
+        Some((true, ms)) => (true, ms, report.plans.first().map_or(0, |p| p.stats.nodes)),
+        Some((false, ms)) => (false, ms, 0),
+        None => (false, f64::NAN, 0),
+    }
 }
 
 /// Draws the problems of one map for one object, from the seed and the map's name (not its
@@ -425,12 +431,7 @@ pub fn evaluate(
                     _ => None,
                 })
                 .collect();
-            let first_attempt = first_planning(&out.report.events);
-            let first = out
-                .report
-                .plans
-                .first()
-                .filter(|_| first_attempt.is_some_and(|(found, _)| found));
+            let (first_plan_found, first_plan_ms, first_plan_nodes) = first_planning(&out.report);
             let mut replan_reasons = BTreeMap::new();
             for e in &out.report.events {
                 if let Event::Replan { reason, .. } = e {
@@ -456,9 +457,9 @@ pub fn evaluate(
                 guarded_pushes: out.report.guarded_pushes,
                 direct_arrivals: out.report.direct_arrivals,
                 collisions: out.collisions,
-                first_plan_found: first.is_some(),
-                first_plan_ms: first_attempt.map_or(f64::NAN, |(_, ms)| ms),
-                first_plan_nodes: first.map_or(0, |p| p.stats.nodes),
+                first_plan_found,
+                first_plan_ms,
+                first_plan_nodes,
                 plan_times_ms,
                 final_dist_m: out.report.final_dist_m,
                 final_yaw_rad: out.report.final_yaw_rad,
@@ -815,7 +816,8 @@ mod tests {
     }
 
     /// A plan found only after an escape push that followed a failed first planning is no
-    /// first plan; the failed planning's time is the first planning's time.
+    /// first plan: its nodes are not the first plan's, and the failed planning's time is
+    /// the first planning's time.
     #[test]
     fn the_first_planning_is_the_one_from_the_start_found_or_not() {
         let replan = Event::Replan {
@@ -823,14 +825,46 @@ mod tests {
             reason: exp_behave::execute::ReplanReason::Escaped,
             object: [0.0; 3],
         };
-        assert_eq!(first_planning(&[]), None);
+        let report = |events: Vec<Event>| {
+            let plan = exp_rrt::Plan {
+                steps: Vec::new(),
+                stats: exp_rrt::PlanStats {
+                    nodes: 42,
+                    ..exp_rrt::PlanStats::default()
+                },
+            };
+            let plans = if events.iter().any(|e| matches!(e, Event::Planned { .. })) {
+                vec![plan]
+            } else {
+                Vec::new()
+            };
+            exp_behave::execute::ExecutionReport {
+                success: false,
+                replans: 0,
+                pushes: 0,
+                tracking_pushes: 0,
+                rejoins: 0,
+                guarded_pushes: 0,
+                direct_arrivals: 0,
+                guard_lookahead_s: 0.0,
+                final_object: [0.0; 3],
+                final_dist_m: 1.0,
+                final_yaw_rad: 0.0,
+                plan_time_ms_total: 0.0,
+                failure: None,
+                events,
+                plans,
+            }
+        };
+        let never = first_planning(&report(Vec::new()));
+        assert!(!never.0 && never.1.is_nan() && never.2 == 0, "{never:?}");
         assert_eq!(
-            first_planning(&[planned(4.0), failed(9.0)]),
-            Some((true, 4.0))
+            first_planning(&report(vec![planned(4.0), failed(9.0)])),
+            (true, 4.0, 42)
         );
         assert_eq!(
-            first_planning(&[failed(9.0), replan, planned(4.0)]),
-            Some((false, 9.0))
+            first_planning(&report(vec![failed(9.0), replan, planned(4.0)])),
+            (false, 9.0, 0)
         );
     }
 
