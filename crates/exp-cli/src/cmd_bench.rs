@@ -238,24 +238,29 @@ fn first_repeat<'a>(names: impl IntoIterator<Item = &'a str>) -> Option<&'a str>
     names.into_iter().find(|n| !seen.insert(*n))
 }
 
-/// The configurations `--variants` names, or every one of [`Variant::ALL`] without it.
+/// The configurations `--variants` names, or every one of [`Variant::ALL`] without it;
+/// refuses none, a name given twice, and no trials.
 fn eval_variants(a: &EvalArgs) -> anyhow::Result<Vec<Variant>> {
-    match &a.variants {
-        None => Ok(Variant::ALL.to_vec()),
-        Some(names) => names.iter().map(|s| parse_variant(s)).collect(),
-    }
-}
-
-fn eval(a: &EvalArgs) -> anyhow::Result<()> {
-    let variants = eval_variants(a)?;
+    let variants = match &a.variants {
+        None => Variant::ALL.to_vec(),
+        Some(names) => names
+            .iter()
+            .map(|s| parse_variant(s))
+            .collect::<anyhow::Result<_>>()?,
+    };
     anyhow::ensure!(!variants.is_empty(), "--variants is empty");
+    if let Some(v) = first_repeat(variants.iter().map(|v| v.name())) {
+        anyhow::bail!("--variants names `{v}` twice: each trial would run twice");
+    }
     anyhow::ensure!(
         a.trials >= 1,
         "--trials must be at least 1 (start/goal pairs per object and map)"
     );
-    if let Some(v) = first_repeat(variants.iter().map(|v| v.name())) {
-        anyhow::bail!("--variants names `{v}` twice: each trial would run twice");
-    }
+    Ok(variants)
+}
+
+fn eval(a: &EvalArgs) -> anyhow::Result<()> {
+    let variants = eval_variants(a)?;
     let maps = load_maps(&a.maps)?;
     let jobs = a
         .jobs
