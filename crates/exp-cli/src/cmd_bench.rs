@@ -113,7 +113,12 @@ struct EvalArgs {
     /// the libraries were keyed by name, gives other results than learning afresh.
     #[arg(long)]
     libraries: Option<PathBuf>,
-    /// Print the report as JSON on stdout.
+    /// Print the report as JSON on stdout: at the top level the headline configuration's
+    /// figures (`full`, or without it the one run that comes first in `--variants`' list of
+    /// names): `trials`,
+    /// `success_rate`, `mean_replans`, `collisions`, `plan_time_ms_p50`, `plan_time_ms_p95`,
+    /// `overall`, `by_object`, `by_map`, `by_object_map`; every configuration's summary in
+    /// `by_variant`.
     #[arg(long)]
     json: bool,
     /// Write results.json, results.md, plots and OMPL logs here.
