@@ -173,19 +173,14 @@ fn plot(a: &PlotArgs) -> anyhow::Result<()> {
     } else {
         a.results.clone()
     };
-    let results = exp_lab::compare::load_runs(&file)?;
+    let loaded = exp_lab::compare::load_results(&file)?;
+    let results = loaded.runs;
     anyhow::ensure!(!results.is_empty(), "{} holds no runs", file.display());
     // The objects and maps in the order the run took them (its `objects` and `maps`), or,
     // in a file without them, in the order of their first runs.
-    let top: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(&file)
-            .with_context(|| format!("cannot read {}", file.display()))?,
-    )
-    .with_context(|| format!("{} is not JSON", file.display()))?;
-    let names = |key: &str, of_run: fn(&exp_lab::eval::TrialResult) -> &str| -> Vec<String> {
-        let listed: Option<Vec<String>> = top
-            .get(key)
-            .and_then(|v| serde_json::from_value(v.clone()).ok());
+    let names = |listed: Option<Vec<String>>,
+                 of_run: fn(&exp_lab::eval::TrialResult) -> &str|
+     -> Vec<String> {
         let mut seen: Vec<String> = Vec::new();
         for r in &results {
             if !seen.iter().any(|n| n == of_run(r)) {
@@ -200,8 +195,8 @@ fn plot(a: &PlotArgs) -> anyhow::Result<()> {
             .filter(|l| seen.iter().all(|n| l.contains(n)))
             .unwrap_or(seen)
     };
-    let objects = names("objects", |r| &r.object);
-    let maps = names("maps", |r| &r.map);
+    let objects = names(loaded.objects, |r| &r.object);
+    let maps = names(loaded.maps, |r| &r.map);
     let report = exp_lab::eval::report(&results);
     let out = a
         .out
@@ -226,9 +221,19 @@ fn compare(a: &CompareArgs) -> anyhow::Result<()> {
         .base_variant
         .as_deref()
         .map_or(Ok(new_variant), parse_variant)?;
-    let base = exp_lab::compare::load_runs(&a.base)?;
-    let new = exp_lab::compare::load_runs(&a.new)?;
-    let c = exp_lab::compare::compare(&base, base_variant, &new, new_variant)?;
+    let base = exp_lab::compare::load_results(&a.base)?;
+    let new = exp_lab::compare::load_results(&a.new)?;
+    if base.format != new.format {
+        tracing::warn!(
+            base = base.format,
+            new = new.format,
+            "the two results.json were written by versions that record a run's first plan \
+             differently (results_format 1 counted a plan found after escape pushes): runs \
+             whose first planning found nothing may be listed as changed though they went \
+             push for push the same"
+        );
+    }
+    let c = exp_lab::compare::compare(&base.runs, base_variant, &new.runs, new_variant)?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&c)?);
     } else {
@@ -342,6 +347,7 @@ fn eval(a: &EvalArgs) -> anyhow::Result<()> {
     let report = exp_lab::eval::report(&results);
 
     let mut top = serde_json::to_value(&report)?;
+    top["results_format"] = exp_lab::eval::RESULTS_FORMAT.into();
     top["seed"] = a.seed.into();
     top["jobs"] = jobs.into();
     top["learn_secs"] = learn_secs.into();

@@ -16,7 +16,9 @@
 //! before, a plan found after escape pushes that followed a failed first planning counted
 //! too. Comparing a results.json written before that commit with one written after lists
 //! such runs as changed (their `first_plan_found` and `first_plan_nodes` differ) though
-//! they went push for push the same (2 of the benchmark's 240 runs on seed 1).
+//! they went push for push the same (2 of the benchmark's 240 runs on seed 1). Files
+//! record their version as `results_format` ([`crate::eval::RESULTS_FORMAT`]; files without
+//! it read as 1), and `exp bench compare` warns when two files' versions differ.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -240,18 +242,51 @@ pub fn compare(
     })
 }
 
+/// A benchmark run's `results.json` as [`load_results`] reads it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResultsFile {
+    /// The file's `results_format` ([`crate::eval::RESULTS_FORMAT`] for a file this version
+    /// writes; 1 for one written before the key was).
+    pub format: u32,
+    /// The objects the run was given, in its order (`objects`), where recorded.
+    pub objects: Option<Vec<String>>,
+    /// The maps it took, in its order (`maps`), where recorded.
+    pub maps: Option<Vec<String>>,
+    /// Its trials (`runs`), those of configurations this build does not know left out.
+    pub runs: Vec<TrialResult>,
+}
+
 /// The trials of a benchmark run's `results.json` (its `runs`), from the file or from the
-/// directory holding it. Runs of a configuration this build does not know (a file written
-/// by another version, with variants since added or renamed) are left out.
+/// directory holding it: [`load_results`]'s `runs`.
+///
+/// # Errors
+///
+/// As [`load_results`].
+pub fn load_runs(path: &Path) -> Result<Vec<TrialResult>> {
+    Ok(load_results(path)?.runs)
+}
+
+/// A benchmark run's `results.json`, from the file or from the directory holding it. Runs
+/// of a configuration this build does not know (a file written by another version, with
+/// variants since added or renamed) are left out, with a warning.
 ///
 /// # Errors
 ///
 /// [`Error::Results`] when the file cannot be read or holds no `runs` of the benchmark's
 /// shape (a file from a version whose runs lack a field this one has is refused too).
-pub fn load_runs(path: &Path) -> Result<Vec<TrialResult>> {
+pub fn load_results(path: &Path) -> Result<ResultsFile> {
     #[derive(Deserialize)]
-    struct Results {
+    struct File {
+        #[serde(default = "first_format")]
+        results_format: u32,
+        #[serde(default)]
+        objects: Option<Vec<String>>,
+        #[serde(default)]
+        maps: Option<Vec<String>>,
         runs: Vec<serde_json::Value>,
+    }
+    fn first_format() -> u32 {
+        1
     }
     let file = if path.is_dir() {
         path.join("results.json")
@@ -261,7 +296,7 @@ pub fn load_runs(path: &Path) -> Result<Vec<TrialResult>> {
     let text = std::fs::read_to_string(&file).map_err(|e| Error::Results {
         reason: format!("cannot read {}: {e}", file.display()),
     })?;
-    let results: Results = serde_json::from_str(&text).map_err(|e| Error::Results {
+    let results: File = serde_json::from_str(&text).map_err(|e| Error::Results {
         reason: format!(
             "{} is not an `exp bench eval` results.json: {e}",
             file.display()
@@ -292,7 +327,12 @@ pub fn load_runs(path: &Path) -> Result<Vec<TrialResult>> {
             "runs of configurations this build does not know are left out"
         );
     }
-    Ok(runs)
+    Ok(ResultsFile {
+        format: results.results_format,
+        objects: results.objects,
+        maps: results.maps,
+        runs,
+    })
 }
 
 /// The comparison as Markdown: both sides' figures over the paired trials, then the runs
@@ -541,6 +581,20 @@ mod tests {
         let json = serde_json::json!({ "runs": [unknown, a[1]] });
         std::fs::write(dir.path().join("results.json"), json.to_string()).unwrap();
         assert_eq!(load_runs(dir.path()).unwrap(), vec![a[1].clone()]);
+        let file = load_results(dir.path()).unwrap();
+        assert_eq!((file.format, file.objects, file.maps), (1, None, None));
+        let json = serde_json::json!({
+            "results_format": crate::eval::RESULTS_FORMAT,
+            "objects": ["stool", "chair"],
+            "maps": ["hall"],
+            "runs": [a[1]],
+        });
+        std::fs::write(dir.path().join("results.json"), json.to_string()).unwrap();
+        let file = load_results(dir.path()).unwrap();
+        assert_eq!(file.format, crate::eval::RESULTS_FORMAT);
+        assert_eq!(file.objects.unwrap(), ["stool", "chair"]);
+        assert_eq!(file.maps.unwrap(), ["hall"]);
+        assert_eq!(file.runs, vec![a[1].clone()]);
         std::fs::write(dir.path().join("results.json"), "{\"runs\": 3}").unwrap();
         let e = load_runs(dir.path()).unwrap_err();
         assert!(

@@ -323,6 +323,13 @@ impl TrialResult {
     }
 }
 
+/// The version of `results.json` that `exp bench eval` writes (its `results_format`;
+/// [`crate::compare::load_results`] reads files without it as 1). 2 since d7b2bcc: a
+/// run's `first_plan_found`, `first_plan_ms` and `first_plan_nodes` are its first
+/// planning's, from the start, found or not; in 1, a plan found after escape pushes that
+/// followed a failed first planning counted as the first plan.
+pub const RESULTS_FORMAT: u32 = 2;
+
 /// The run's first planning, from the start: whether it found a plan, its time in
 /// milliseconds (NaN when the run never planned) and the plan's Exp-RRT nodes (0 when it
 /// found none). An escape push may follow a planning that found none; the plans after it

@@ -337,6 +337,7 @@ fn bench_eval_smoke_has_the_report_shape_and_no_collisions() {
     }
     assert_eq!(v["trials"], 2);
     assert_eq!(v["collisions"], 0, "{v}");
+    assert_eq!(v["results_format"], exp_lab::eval::RESULTS_FORMAT, "{v}");
     assert!(v["by_object"]["chair"]["success_rate"].is_f64());
     for f in [
         "results.json",
