@@ -724,6 +724,14 @@ pub struct ExecutionReport {
     pub plans: Vec<Plan>,
 }
 
+/// A report of nothing done yet: no pushes, no events, no failure, and the goal
+/// infinitely far.
+impl Default for ExecutionReport {
+    fn default() -> Self {
+        Self::empty()
+    }
+}
+
 impl ExecutionReport {
     fn empty() -> Self {
         Self {

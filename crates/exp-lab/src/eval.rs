@@ -846,21 +846,9 @@ mod tests {
                 Vec::new()
             };
             exp_behave::execute::ExecutionReport {
-                success: false,
-                replans: 0,
-                pushes: 0,
-                tracking_pushes: 0,
-                rejoins: 0,
-                guarded_pushes: 0,
-                direct_arrivals: 0,
-                guard_lookahead_s: 0.0,
-                final_object: [0.0; 3],
-                final_dist_m: 1.0,
-                final_yaw_rad: 0.0,
-                plan_time_ms_total: 0.0,
-                failure: None,
                 events,
                 plans,
+                ..exp_behave::execute::ExecutionReport::default()
             }
         };
         let never = first_planning(&report(Vec::new()));
@@ -879,33 +867,27 @@ mod tests {
     /// empty `time` (NULL for OMPL's parser), not `NaN`, and a total of 0, not -0.
     #[test]
     fn an_ompl_log_writes_no_nan_and_no_negative_zero() {
-        let r = TrialResult {
-            object: "chair".to_owned(),
-            map: "hall".to_owned(),
-            trial: 0,
-            variant: Variant::Full,
-            start: [1.0, 2.0, 0.0],
-            goal: [9.0, 2.0, 0.0],
-            success: false,
-            replans: 0,
-            pushes: 0,
-            tracking_pushes: 0,
-            rejoins: 0,
-            guarded_pushes: 0,
-            direct_arrivals: 0,
-            collisions: 0,
-            first_plan_found: false,
-            first_plan_ms: f64::NAN,
-            plan_times_ms: Vec::new(),
-            first_plan_nodes: 0,
-            final_dist_m: 8.0,
-            final_yaw_rad: 0.0,
-            failure: Some("not started".to_owned()),
-            sim_secs: 0.0,
-            final_object: [1.0, 2.0, 0.0],
-            replan_reasons: BTreeMap::new(),
-            world_seed: 7,
+        let footprint = exp_core::Footprint::circle(0.3).unwrap();
+        let subject = Subject {
+            spec: ObjectSpec::resolve("chair").unwrap(),
+            library: Library::new("chair", footprint.clone(), footprint),
         };
+        let hall =
+            Map::from_toml_str("name = \"hall\"\n[bounds]\nmin = [0.0, 0.0]\nmax = [10.0, 6.0]\n")
+                .unwrap();
+        let problem = Problem {
+            start: exp_core::Se2::new(1.0, 2.0, 0.0).unwrap(),
+            goal: exp_core::Se2::new(9.0, 2.0, 0.0).unwrap(),
+        };
+        let e = crate::Error::WrongObject {
+            library: "stool".to_owned(),
+            object: "chair".to_owned(),
+        };
+        let r = TrialResult::not_started(&subject, &hall, 0, Variant::Full, &problem, &e, 7);
+        assert!(
+            r.first_plan_ms.is_nan() && r.plan_times_ms.is_empty(),
+            "{r:?}"
+        );
         let logs = ompl_logs(&[r], 1, "host", "2026-12-18 00:00:00");
         let log = &logs["chair_hall.log"];
         assert!(!log.contains("NaN") && !log.contains("-0.0"), "{log}");
