@@ -703,11 +703,11 @@ pub fn markdown(rep: &Report) -> String {
 }
 
 /// A REAL field of an OMPL benchmark log: empty, which its parser stores as NULL, when
-/// there is no value (a trial that did not start has no planning time); `NaN` would be
-/// stored as text.
+/// there is no value (a trial that did not start has no planning time; `NaN` would be
+/// stored as text), and 0 written for -0 (an empty sum), not "-0.000000".
 fn ompl_real(x: f64) -> String {
     if x.is_finite() {
-        format!("{x:.6}")
+        format!("{:.6}", x + 0.0)
     } else {
         String::new()
     }
@@ -754,7 +754,7 @@ pub fn ompl_logs(
         let _ = writeln!(s, "0 seconds per run");
         let _ = writeln!(s, "0 MB per run");
         let _ = writeln!(s, "{runs} runs per planner");
-        let _ = writeln!(s, "{:.6} seconds spent to collect the data", total + 0.0);
+        let _ = writeln!(s, "{} seconds spent to collect the data", ompl_real(total));
         let _ = writeln!(s, "0 enum types");
         let _ = writeln!(s, "{} planners", variants.len());
         for (variant, rs) in variants {
@@ -779,12 +779,11 @@ pub fn ompl_logs(
             for r in rs {
                 let _ = writeln!(
                     s,
-                    "{}; {:.6}; {}; {:.6}; {}; {}; {}; {}; {}; ",
+                    "{}; {}; {}; {}; {}; {}; {}; {}; {}; ",
                     r.collisions,
-                    r.final_dist_m,
+                    ompl_real(r.final_dist_m),
                     r.first_plan_nodes,
-                    // + 0.0: an empty sum is -0.0, written "-0.000000".
-                    r.plan_times_ms.iter().sum::<f64>() / 1e3 + 0.0,
+                    ompl_real(r.plan_times_ms.iter().sum::<f64>() / 1e3),
                     r.pushes,
                     r.replans,
                     u8::from(r.first_plan_found),

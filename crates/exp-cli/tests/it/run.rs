@@ -155,6 +155,22 @@ fn learn_then_run_reaches_the_goal_safely_and_reports_json() {
     assert!(imported.exists());
 }
 
+/// A `--maps` directory `dir/name` holding the [`room`] map alone.
+fn maps_dir(dir: &Path, name: &str) -> PathBuf {
+    let maps = dir.join(name);
+    std::fs::create_dir_all(&maps).expect("dir");
+    std::fs::copy(room(), maps.join("room.toml")).expect("copy map");
+    maps
+}
+
+/// A `--libraries` directory `dir/name` holding `library` as `<object>.mcap`.
+fn libraries_dir(dir: &Path, name: &str, library: &Path, object: &str) -> PathBuf {
+    let libs = dir.join(name);
+    std::fs::create_dir_all(&libs).expect("dir");
+    std::fs::copy(library, libs.join(format!("{object}.mcap"))).expect("copy lib");
+    libs
+}
+
 #[test]
 fn bad_inputs_get_one_clear_line_and_a_failure_code() {
     let lib = chair_library();
@@ -219,12 +235,8 @@ fn bad_inputs_get_one_clear_line_and_a_failure_code() {
         "corrupt.mcap",
     );
     // The benchmark: no trials, a name given twice, a library for another object (named).
-    let maps = dir.join("bad-input-maps");
-    std::fs::create_dir_all(&maps).expect("dir");
-    std::fs::copy(room(), maps.join("room.toml")).expect("copy map");
-    let libs = dir.join("bad-input-libs");
-    std::fs::create_dir_all(&libs).expect("dir");
-    std::fs::copy(&lib, libs.join("stool.mcap")).expect("copy lib");
+    let maps = maps_dir(&dir, "bad-input-maps");
+    let libs = libraries_dir(&dir, "bad-input-libs", &lib, "stool");
     let bench = |extra: &[&str]| {
         let mut args: Vec<String> = ["bench", "eval", "--maps"]
             .iter()
@@ -294,12 +306,8 @@ fn every_command_has_help_with_an_example() {
 fn bench_eval_smoke_has_the_report_shape_and_no_collisions() {
     let lib = chair_library();
     let dir = tmp();
-    let maps = dir.join("maps");
-    std::fs::create_dir_all(&maps).expect("dir");
-    std::fs::copy(room(), maps.join("room.toml")).expect("copy map");
-    let libs = dir.join("libs");
-    std::fs::create_dir_all(&libs).expect("dir");
-    std::fs::copy(&lib, libs.join("chair.mcap")).expect("copy lib");
+    let maps = maps_dir(&dir, "maps");
+    let libs = libraries_dir(&dir, "libs", &lib, "chair");
     let out_dir = dir.join("bench");
     let out = exp()
         .args([
@@ -600,9 +608,7 @@ fn bench_compare_names_the_runs_that_turned(out_dir: &std::path::Path) {
 #[test]
 fn bench_eval_learns_each_library_by_name() {
     let dir = tmp().join("learn-by-name");
-    let maps = dir.join("maps");
-    std::fs::create_dir_all(&maps).expect("dir");
-    std::fs::copy(room(), maps.join("room.toml")).expect("copy map");
+    let maps = maps_dir(&dir, "maps");
     let learn = |objects: &str, seed: &str, name: &str| {
         let libs = dir.join(name);
         let out = exp()
